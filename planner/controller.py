@@ -38,7 +38,7 @@ from planner.evaluators.base import (
 from planner.grid import LocalMap, Scan, _kernels, validate_pose
 from planner.interpolation import sample_cost, sample_cost_3d, stencil_cells
 from planner.monitor import CirclingMonitor, RateMonitor
-from planner.utility import Utility, extract_path
+from planner.utility import Utility, extract_path, one_solver_per_cycle
 
 __all__ = ["Decision", "LocalPlanner", "PlannerConfig", "Status"]
 
@@ -155,15 +155,16 @@ class LocalPlanner:
         names = tuple(names) if names is not None else evaluator_names()
         evaluators = {name: get_evaluator(name) for name in names}
         t_start = time.perf_counter()
-        ctx, batch = self._shared_cycle(scan, pose, velocity, goal)
-        shared_ms = 1e3 * (time.perf_counter() - t_start)
-        base_timings = dict(ctx.timings_ms)
-        out = {}
-        for name, ev in evaluators.items():
-            ctx.timings_ms = dict(base_timings)
-            t0 = time.perf_counter()
-            out[name] = self._decide(ev, name, ctx, batch)
-            out[name].timings_ms["total"] = shared_ms + 1e3 * (time.perf_counter() - t0)
+        with one_solver_per_cycle():
+            ctx, batch = self._shared_cycle(scan, pose, velocity, goal)
+            shared_ms = 1e3 * (time.perf_counter() - t_start)
+            base_timings = dict(ctx.timings_ms)
+            out = {}
+            for name, ev in evaluators.items():
+                ctx.timings_ms = dict(base_timings)
+                t0 = time.perf_counter()
+                out[name] = self._decide(ev, name, ctx, batch)
+                out[name].timings_ms["total"] = shared_ms + 1e3 * (time.perf_counter() - t0)
         return out
 
     # ------------------------------------------------------------------------------------

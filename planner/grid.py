@@ -640,10 +640,21 @@ def _kernels(solver: str | None):
     The choice is the cost-to-go solver's (``$LAP_SOLVER``, numba when installed): one switch
     for every stage, so ``LAP_SOLVER=scipy`` runs the numpy/scipy code throughout.
     """
-    from planner import utility  # imports this module, hence imported here
+    global _utility, _map_kernels
+    if _utility is None:
+        from planner import utility  # imports this module, hence imported here
 
-    if utility._checked_solver(solver) != "numba":
+        _utility = utility
+    if _utility._checked_solver(solver) != "numba":
         return None
-    from planner import map_kernels
+    if _map_kernels is None:
+        from planner import map_kernels
 
-    return map_kernels
+        _map_kernels = map_kernels
+    return _map_kernels
+
+
+_utility = None
+_map_kernels = None
+"""planner.utility and planner.map_kernels once imported (an import statement in a function
+costs a dictionary walk on every call; :func:`_kernels` runs a dozen times a cycle)."""

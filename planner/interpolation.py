@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from planner.grid import LocalMap
+from planner.grid import LocalMap, _kernels
 
 __all__ = ["escape_fill", "escape_window", "sample_cost", "sample_cost_3d", "stencil_cells"]
 
@@ -119,13 +119,18 @@ def stencil_cells(lmap: LocalMap, dx, dy) -> np.ndarray:
 def _lookup_kernels():
     """:mod:`planner.lookup_kernels` when the compiled path runs (the solver switch of
     :func:`planner.utility.default_solver`), else None."""
-    from planner.grid import _kernels
-
+    global _lookup
     if _kernels(None) is None:
         return None
-    from planner import lookup_kernels
+    if _lookup is None:
+        from planner import lookup_kernels
 
-    return lookup_kernels
+        _lookup = lookup_kernels
+    return _lookup
+
+
+_lookup = None
+"""planner.lookup_kernels once imported (numba: only when the compiled path runs)."""
 
 
 def _stencil(lmap: LocalMap, dx, dy) -> tuple[np.ndarray, np.ndarray]:

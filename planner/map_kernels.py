@@ -58,29 +58,33 @@ on each side covers their rounding."""
 # Euclidean distance transform (scipy's algorithm)
 # --------------------------------------------------------------------------------------------
 @numba.njit(cache=True)
-def _voronoi_line(fd, fo, has, length, coor, sampling, g, out_d, out_o, across_sq):
-    """scipy's ``_VoronoiFT`` on one line (rank 2, uniform sampling).
+def _voronoi_row(fr_row, row, sampling, g, across_sq, out_row):
+    """scipy's ``_VoronoiFT`` along one row (rank 2, uniform sampling), and the distance.
 
-    ``fd``/``fo`` (length,) the features' coordinates along and across the line, ``has``
-    whether an element has a feature yet, ``coor`` the line's own coordinate across it; the
-    nearest feature of every element goes to ``out_d``/``out_o``. ``across_sq`` (length,) is
-    scratch for each feature's squared distance across the line, ``0.0 + t * t`` with
-    ``t = (fo - coor) * sampling`` as scipy computes it (worked out once per element instead of
-    at every comparison; the same bits). scipy sums the squared axis terms in axis order; with
-    two terms the order does not change the sum.
+    ``fr_row`` (nx,) is the column pass's nearest wall row of every cell of row ``row`` (-1:
+    none in that column); along the row the features sit at their own columns, so a site is
+    just its column. ``across_sq`` (nx,) is scratch for each site's squared distance across
+    the row, ``0.0 + t * t`` with ``t = (fr - row) * sampling`` as scipy computes it (once
+    per site instead of at every comparison; the same bits). Every cell of ``out_row`` gets
+    the square root of the squared distance the second pass chose its site by:
+    ``0.0 + dx * dx + dy * dy``, the same bits as scipy's ``dy * dy + dx * dx`` from the
+    chosen feature (adding +0.0 to a square leaves it, and the sum of two terms does not
+    depend on their order), so no pass over the features is needed afterwards. False (and
+    ``out_row`` untouched) when the row has no site at all.
     """
+    length = fr_row.size
     top = -1
     for ii in range(length):
-        if has[ii]:
-            tw = float(fo[ii] - coor) * sampling
+        if fr_row[ii] >= 0:
+            tw = float(fr_row[ii] - row) * sampling
             wr = 0.0 + tw * tw
             across_sq[ii] = wr
-            f_ii = float(fd[ii])
+            f_ii = float(ii)
             while top >= 1:
                 idx1 = g[top]
                 idx2 = g[top - 1]
-                f1 = float(fd[idx1])
-                a = (f1 - float(fd[idx2])) * sampling
+                f1 = float(idx1)
+                a = (f1 - float(idx2)) * sampling
                 b = (f_ii - f1) * sampling
                 c = a + b
                 if c * across_sq[idx1] - b * across_sq[idx2] - a * wr - a * b * c <= 0.0:
@@ -93,72 +97,48 @@ def _voronoi_line(fd, fo, has, length, coor, sampling, g, out_d, out_o, across_s
         return False
     top = 0
     for ii in range(length):
-        # scipy's 0.0 + t_d * t_d + t_o * t_o; adding 0.0 to the square t_o * t_o >= 0 leaves
-        # it as it is, so across_sq stands for it.
         site = g[top]
-        t_d = float(fd[site] - ii) * sampling
+        t_d = float(site - ii) * sampling
         delta1 = 0.0 + t_d * t_d + across_sq[site]
         while top < maxl:
             site = g[top + 1]
-            t_d = float(fd[site] - ii) * sampling
+            t_d = float(site - ii) * sampling
             delta2 = 0.0 + t_d * t_d + across_sq[site]
             if delta1 <= delta2:
                 break
             delta1 = delta2
             top += 1
-        out_d[ii] = fd[g[top]]
-        out_o[ii] = fo[g[top]]
+        out_row[ii] = math.sqrt(delta1)
     return True
 
 
 @numba.njit(cache=True)
 def _distance_kernel(wall, sampling, out):
     ny, nx = wall.shape
-    fr = np.full((ny, nx), -1, dtype=np.int64)  # the feature's row (-1: none yet)
-    fc = np.zeros((ny, nx), dtype=np.int64)  # and column
-    m = max(ny, nx)
-    g = np.empty(m, dtype=np.int64)
-    line_d = np.empty(m, dtype=np.int64)
-    line_o = np.empty(m, dtype=np.int64)
-    has = np.empty(m, dtype=np.bool_)
-    out_d = np.empty(m, dtype=np.int64)
-    out_o = np.empty(m, dtype=np.int64)
-    across_sq = np.empty(m)
     # scipy's _ComputeFT for rank 2: every column along axis 0 (the wall cells its features),
     # then every row along axis 1. Along a column all sites share their column, so its Voronoi
     # step removes no site and each cell takes the nearest wall cell of its column, the lower
     # row on a tie (the squared distances it compares grow with the row difference): two
     # sweeps over the rows (cache-friendly, unlike a walk down each column) give the same.
-    below = np.full(nx, -1, dtype=np.int64)  # the last wall row at or above i, per column
+    fr = np.empty((ny, nx), dtype=np.int32)  # the feature's row (-1: none in the column)
+    below = np.full(nx, -1, dtype=np.int32)  # the last wall row at or above i, per column
     for i in range(ny):
         for j in range(nx):
             if wall[i, j]:
                 below[j] = i
             fr[i, j] = below[j]
-    above = np.full(nx, -1, dtype=np.int64)  # the next wall row at or below i
+    above = np.full(nx, -1, dtype=np.int32)  # the next wall row at or below i
     for i in range(ny - 1, -1, -1):
         for j in range(nx):
             if wall[i, j]:
                 above[j] = i
             if above[j] >= 0 and (fr[i, j] < 0 or above[j] - i < i - fr[i, j]):
                 fr[i, j] = above[j]
-            fc[i, j] = j
+    g = np.empty(nx, dtype=np.int64)
+    across_sq = np.empty(nx)
     for i in range(ny):
-        for j in range(nx):
-            has[j] = fr[i, j] >= 0
-            line_d[j] = fc[i, j]
-            line_o[j] = fr[i, j]
-        if _voronoi_line(line_d, line_o, has, nx, i, sampling, g, out_d, out_o, across_sq):
-            for j in range(nx):
-                fc[i, j] = out_d[j]
-                fr[i, j] = out_o[j]
-    # The distance as scipy computes it from the feature: per axis (index difference) *
-    # sampling, squared, summed, square root.
-    for i in range(ny):
-        for j in range(nx):
-            dy = float(fr[i, j] - i) * sampling
-            dx = float(fc[i, j] - j) * sampling
-            out[i, j] = math.sqrt(dy * dy + dx * dx)
+        if not _voronoi_row(fr[i], i, sampling, g, across_sq, out[i]):
+            out[i, :] = np.inf  # no wall cell at all (callers handle that case before)
 
 
 def wall_distance(wall: np.ndarray, cell_m: float) -> np.ndarray:

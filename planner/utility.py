@@ -61,6 +61,8 @@ from __future__ import annotations
 
 import math
 import os
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -204,10 +206,14 @@ def _compiled_module():
 
 
 def default_solver() -> str:
-    """``$LAP_SOLVER`` if set, else ``"numba"`` when numba imports, else ``"scipy"``.
+    """``$LAP_SOLVER`` if set, else ``"numba"`` when numba imports, else ``"scipy"``; inside
+    :func:`one_solver_per_cycle`, the choice made on entering it.
 
     Raises ``ValueError`` for an unknown name, or ``"numba"`` asked for but not importable.
     """
+    fixed = _cycle_solver.get()
+    if fixed is not None:
+        return fixed
     raw = os.environ.get(SOLVER_ENV, "")
     key = (raw, _compiled_module())
     if _default_memo[0] == key:  # asked several times a cycle: decided once per setting
@@ -219,6 +225,22 @@ def default_solver() -> str:
         solver = "numba" if _compiled_module() is not None else "scipy"
     _default_memo[:] = [key, solver]
     return solver
+
+
+_cycle_solver: ContextVar[str | None] = ContextVar("planner_cycle_solver", default=None)
+"""The solver of the planner cycle running in this thread (None outside a cycle)."""
+
+
+@contextmanager
+def one_solver_per_cycle():
+    """Decide the solver once for what runs inside (one planner cycle): every stage asks
+    :func:`default_solver` a dozen times a cycle, and reading the environment each time cost
+    some 30 microseconds a cycle. Per thread (a context variable), nestable."""
+    token = _cycle_solver.set(default_solver())
+    try:
+        yield
+    finally:
+        _cycle_solver.reset(token)
 
 
 _default_memo: list = [None, None]
