@@ -90,10 +90,69 @@ def bucket_width(
     return float(width)
 
 
+def _largest(pen: np.ndarray, known: float | None, use_penalty: bool) -> float:
+    """The largest penalty: ``known`` if given, else found (0 without a penalty)."""
+    if not use_penalty:
+        return 0.0
+    return float(pen.max()) if known is None else float(known)
+
+
 def _seed_range(seed: np.ndarray) -> tuple[float, float] | None:
     """(smallest, largest) finite seed cost, or None when no cell is a goal."""
     finite = seed[seed < np.inf]
     return (float(finite.min()), float(finite.max())) if finite.size else None
+
+
+# --------------------------------------------------------------------------------------------
+# Move penalties (the weights' factor 1 + penalty)
+# --------------------------------------------------------------------------------------------
+@numba.njit(cache=True)
+def _penalty_kernel(distance, seen, a, theta_m, use_clearance, unseen_extra, use_unseen, out):
+    largest = 0.0
+    for c in range(out.size):
+        if use_clearance:
+            # a * np.maximum(0.0, theta - np.minimum(d, theta)): the difference is >= +0.0
+            d = distance[c]
+            short = theta_m - (d if d < theta_m else theta_m)
+            p = a * (short if short > 0.0 else 0.0)
+            if use_unseen:
+                p = p + (0.0 if seen[c] else unseen_extra)
+        else:
+            p = 0.0 if seen[c] else unseen_extra
+        out[c] = p
+        if p > largest:
+            largest = p
+    return largest
+
+
+def move_penalty(
+    distance: np.ndarray,
+    seen: np.ndarray | None,
+    clearance: tuple[float, float] | None,
+    unseen_extra: float,
+) -> tuple[np.ndarray, float]:
+    """(penalty (n, n), its largest value) in one pass, the same bits as
+    :func:`planner.utility.move_penalty`'s numpy path: ``clearance`` = (a per metre,
+    theta_m) adds ``a * max(0, theta - min(distance, theta))``; ``seen`` (n, n) bool or None
+    adds ``unseen_extra`` where not seen (``distance`` (n, n) metres is read only with a
+    clearance). One of them must be given."""
+    use_clearance = clearance is not None
+    use_unseen = seen is not None
+    a, theta_m = clearance if use_clearance else (0.0, 0.0)
+    flat_d = np.ascontiguousarray(distance, dtype=np.float64).reshape(-1)
+    flat_s = np.ascontiguousarray(seen, dtype=np.bool_).reshape(-1) if use_unseen else NO_CELLS
+    out = np.empty(flat_d.size)
+    largest = _penalty_kernel(
+        flat_d,
+        flat_s,
+        float(a),
+        float(theta_m),
+        use_clearance,
+        float(unseen_extra),
+        use_unseen,
+        out,
+    )
+    return out.reshape(np.shape(distance)), float(largest)
 
 
 # --------------------------------------------------------------------------------------------
@@ -315,6 +374,9 @@ def solve_grid(
     penalty: np.ndarray | None,
     seed: np.ndarray,
     needed: np.ndarray | None = None,
+    *,
+    penalty_max: float | None = None,
+    seed_range: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, Unfinished | None] | None:
     """Cost-to-go and successors on the 8-connected grid; None where buckets cannot be exact.
 
@@ -322,7 +384,9 @@ def solve_grid(
     along each of :data:`GRID_OFFSETS` in metres (``hypot(dy, dx) * cell_m``). ``penalty``
     (n, n) >= 0 or None: a move *into* cell ``c`` costs ``step_m * (1 + penalty[c])``. ``seed``
     (n * n,): the cost of stopping in each cell (``inf`` = not a goal). ``needed`` (n, n) bool
-    or None: stop as soon as every free one of these cells is final.
+    or None: stop as soon as every free one of these cells is final. ``penalty_max`` (the
+    largest penalty) and ``seed_range`` (the smallest and largest finite seed) when the
+    caller knows them, else found here (a pass over the grid each).
 
     Returns ``dist`` (n * n,) metres (``inf``: unreachable) and ``succ`` (n * n,) int32, the next
     cell on the optimal path (-1 at a seed that is its own best, or unreachable), and None -- or,
@@ -336,8 +400,8 @@ def solve_grid(
     step_m = np.ascontiguousarray(step_m, dtype=np.float64)
     use_penalty = penalty is not None
     pen = np.ascontiguousarray(penalty, dtype=np.float64).reshape(-1) if use_penalty else _NONE
-    max_edge = float(step_m.max() * (1.0 + (pen.max() if use_penalty else 0.0)))
-    seeds = _seed_range(seed)
+    max_edge = float(step_m.max() * (1.0 + _largest(pen, penalty_max, use_penalty)))
+    seeds = _seed_range(seed) if seed_range is None else seed_range
     if seeds is None:  # no goal cell: nothing is reachable
         return np.full(n * n, np.inf), np.full(n * n, -1, dtype=np.int32), None
     width = bucket_width(float(step_m.min()), seeds, max_edge, n * n)
@@ -479,6 +543,9 @@ def solve_lattice(
     seed: np.ndarray,
     penalty: np.ndarray | None = None,
     needed: np.ndarray | None = None,
+    *,
+    penalty_max: float | None = None,
+    seed_range: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, Unfinished | None] | None:
     """Cost-to-go and successors on the (heading, cell) lattice of ``K = len(steps)`` headings.
 
@@ -488,7 +555,7 @@ def solve_lattice(
     ``turn_m``: the cost of one heading step. ``seed`` (n * n,): the cost of stopping in each
     cell, any heading. ``penalty`` (n, n) >= 0 or None: a forward move *into* cell ``c`` costs
     ``forward_m * (1 + penalty[c])``. ``needed``: as for :func:`solve_grid`, every heading of
-    its free cells. Node index ``h * n * n + c``; returns ``dist`` (K * n * n,), ``succ``
+    its free cells; ``penalty_max`` and ``seed_range`` as for :func:`solve_grid`. Node index ``h * n * n + c``; returns ``dist`` (K * n * n,), ``succ``
     (K * n * n,) int32 and None or an :class:`Unfinished` as :func:`solve_grid` does, or None
     (a turn cost of 0, say).
     """
@@ -498,9 +565,9 @@ def solve_lattice(
     forward_m = np.ascontiguousarray(forward_m, dtype=np.float64)
     use_penalty = penalty is not None
     pen = np.ascontiguousarray(penalty, dtype=np.float64).reshape(-1) if use_penalty else _NONE
-    worst = 1.0 + (pen.max() if use_penalty else 0.0)
+    worst = 1.0 + _largest(pen, penalty_max, use_penalty)
     max_edge = float(max(forward_m.max() * worst, turn_m))
-    seeds = _seed_range(seed)
+    seeds = _seed_range(seed) if seed_range is None else seed_range
     if seeds is None:
         return np.full(k * n * n, np.inf), np.full(k * n * n, -1, dtype=np.int32), None
     width = bucket_width(float(min(forward_m.min(), turn_m)), seeds, max_edge, k * n * n)

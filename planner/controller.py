@@ -14,6 +14,7 @@ huge ranges are "no return". With nothing safe to do it brakes and says why in `
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -346,9 +347,11 @@ def choose(scores: np.ndarray, batch: TrajectoryBatch, aim_rad: float | None) ->
     ``(-1, 0)`` when no candidate is rated.
     """
     finite = np.isfinite(scores)
-    if not finite.any():
-        return -1, 0
-    best = float(scores[finite].max())
+    best = float(scores.max()) if scores.size else -np.inf
+    if not math.isfinite(best):  # NaN, +inf or nothing rated: the maximum of the finite ones
+        if not finite.any():
+            return -1, 0
+        best = float(scores[finite].max())
     tied = np.flatnonzero(finite & (scores >= best - TIE_RELATIVE * max(1.0, abs(best))))
     if tied.size == 1 or aim_rad is None:
         return int(tied[0]), int(tied.size)
@@ -383,6 +386,10 @@ def _utility_for(name: str, ctx: CycleContext) -> Utility | None:
 
 
 def _validate_pair(value, what: str) -> tuple[float, float]:
+    if type(value) is tuple and len(value) == 2:  # the usual case, without numpy's call costs
+        a, b = value
+        if isinstance(a, float) and isinstance(b, float) and math.isfinite(a + b):
+            return float(a), float(b)
     try:
         arr = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:

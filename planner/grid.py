@@ -227,7 +227,7 @@ class Scan:
             raise ValueError("empty scan: no beams")
         if r.shape != a.shape:
             raise ValueError(f"scan has {r.size} ranges but {a.size} angles")
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise ValueError("scan beam angles must all be finite")
         try:
             rmax, rmin = float(self.range_max_m), float(self.range_min_m)
@@ -236,13 +236,16 @@ class Scan:
             raise ValueError(f"scan range limits and stamp must be numbers: {exc}") from exc
         if not (rmax > 0):  # NaN fails too
             raise ValueError(f"scan range_max_m must be positive, got {self.range_max_m!r}")
-        if not (np.isfinite(rmin) and 0.0 <= rmin < rmax):
+        if not (math.isfinite(rmin) and 0.0 <= rmin < rmax):
             raise ValueError(
                 f"scan range_min_m must be >= 0 and below range_max_m ({rmax:g}), "
                 f"got {self.range_min_m!r}"
             )
-        if not np.isfinite(stamp):
+        if not math.isfinite(stamp):
             raise ValueError(f"scan stamp_s must be finite, got {self.stamp_s!r}")
+        same = r is self.ranges_m and a is self.angles_rad
+        if same and (rmax, stamp, rmin) == (self.range_max_m, self.stamp_s, self.range_min_m):
+            return self  # already valid as it is: no new object
         return Scan(r, a, rmax, stamp, rmin)
 
     def _moved_to_robot_centre(self, laser_pose) -> Scan:
@@ -330,6 +333,11 @@ def _ros_stamp_s(msg) -> float:
 
 def validate_pose(pose) -> tuple[float, float, float]:
     """``(x_m, y_m, theta_rad)`` as floats; raises ``ValueError`` unless three finite numbers."""
+    if type(pose) is tuple and len(pose) == 3:  # the usual case, without numpy's call costs
+        x, y, th = pose
+        if isinstance(x, float) and isinstance(y, float) and isinstance(th, float):
+            if math.isfinite(x) and math.isfinite(y) and math.isfinite(th):
+                return float(x), float(y), float(th)
     try:
         p = np.asarray(pose, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -462,19 +470,19 @@ class LocalMap:
             return np.ones(self.spec.shape, dtype=bool)
         scan = self.scan
         order, angles, half = _beam_table(np.asarray(scan.angles_rad, dtype=float).tobytes())
+        bearing_table, distance_table = _cell_polar(self.spec.n_cells, self.spec.cell_m)
+        slack = 0.5 * self.spec.cell_m
+        kernels = _kernels(None)
+        if kernels is not None:  # the same, the reaches below included, in one call
+            return kernels.seen_cells(
+                bearing_table, distance_table, self.heading_rad, angles, half, scan, order, slack
+            )
         ranges = np.asarray(scan.ranges_m, dtype=float)[order]
         # A miss (at or beyond the maximum range) saw free space all the way; NaN, zero,
         # negative or below-minimum readings saw nothing.
         with np.errstate(invalid="ignore"):
             miss = ranges >= scan.range_max_m
         reach = np.where(scan.valid_mask()[order], ranges, np.where(miss, scan.range_max_m, 0.0))
-        bearing_table, distance_table = _cell_polar(self.spec.n_cells, self.spec.cell_m)
-        slack = 0.5 * self.spec.cell_m
-        kernels = _kernels(None)
-        if kernels is not None:
-            return kernels.seen_cells(
-                bearing_table, distance_table, self.heading_rad, angles, half, reach + slack
-            )
         bearing = np.mod(bearing_table - self.heading_rad, 2.0 * np.pi)
         # Nearest beam by angle, on the circle.
         hi = np.searchsorted(angles, bearing) % angles.size

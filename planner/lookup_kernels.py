@@ -8,7 +8,7 @@ reduction (pairwise over the first 8, then the 9th: ``_sum9``). Out-of-map neigh
 ``inf`` as the numpy path's inf-padded grid does, so they get no weight.
 
 :func:`distance_to_polyline` is PFEF's distance from every projected position to the planned
-path and :func:`policy_cells` the walk along the successors that ``extract_path`` does, with
+path and :func:`policy_path` the walk along the successors that ``extract_path`` does, with
 the same operations as their numpy/Python counterparts.
 """
 
@@ -21,7 +21,7 @@ import numpy as np
 
 __all__ = [
     "distance_to_polyline",
-    "policy_cells",
+    "policy_path",
     "sample_cost",
     "sample_cost_3d",
     "stencil_cells",
@@ -251,9 +251,24 @@ def _walk_kernel(next_node, node, n_cells, cells):
     return count
 
 
-def policy_cells(next_node: np.ndarray, node: int, n_cells: int) -> np.ndarray:
-    """The cells (flat indices) visited following ``next_node`` from ``node`` until -1,
-    consecutive repeats (turns on the spot) merged; at most one visit per node."""
+@numba.njit(cache=True)
+def _cells_xy_kernel(cells, count, n, cell_m, half_size_m, cx, cy, out):
+    for i in range(count):
+        iy = cells[i] // n
+        ix = cells[i] - iy * n
+        # GridSpec.cells_to_world: the cell centre's offset, then the map centre added.
+        out[i, 0] = ((float(ix) + 0.5) * cell_m - half_size_m) + cx
+        out[i, 1] = ((float(iy) + 0.5) * cell_m - half_size_m) + cy
+
+
+def policy_path(next_node: np.ndarray, node: int, spec) -> np.ndarray:
+    """(M, 2) world centres of the cells visited following ``next_node`` from ``node`` until
+    -1 (consecutive repeats, turns on the spot, merged; at most one visit per node) on the grid ``spec``
+    (:class:`planner.grid.GridSpec`), as ``spec.cells_to_world`` computes them."""
+    n = spec.n_cells
     cells = np.empty(next_node.size + 1, dtype=np.int64)
-    count = _walk_kernel(np.ascontiguousarray(next_node), int(node), int(n_cells), cells)
-    return cells[:count]
+    count = _walk_kernel(np.ascontiguousarray(next_node), int(node), n * n, cells)
+    out = np.empty((count, 2))
+    cx, cy = spec.centre_xy_m
+    _cells_xy_kernel(cells, count, n, spec.cell_m, spec.half_size_m, float(cx), float(cy), out)
+    return out

@@ -435,9 +435,24 @@ the bucket's own, and the search walks no step."""
 
 
 @numba.njit(cache=True)
-def _seen_kernel(bearing_table, distance_table, heading, angles, half, reach_slack, out):
+def _seen_kernel(
+    bearing_table, distance_table, heading, angles, half, ranges, order, r_min, r_max, slack, out
+):
     n_beams = angles.size
     n_cells = bearing_table.size
+    # How far each beam (in angle order) saw, plus the slack: a valid return its range, a miss
+    # (at or beyond the maximum range) all of it, anything else (NaN, zero, negative, below
+    # the minimum) nothing; LocalMap.seen's numpy path, beam by beam.
+    reach_slack = np.empty(n_beams)
+    for b in range(n_beams):
+        r = ranges[order[b]]
+        if np.isfinite(r) and r > 0.0 and r >= r_min and r < r_max:
+            reach = r
+        elif r >= r_max:
+            reach = r_max
+        else:
+            reach = 0.0
+        reach_slack[b] = reach + slack
     # first_at[b]: how many angles lie below bucket b's lower edge (np.searchsorted, "left").
     n_buckets = _SEEN_BUCKETS_PER_BEAM * n_beams
     per_rad = n_buckets / (2.0 * np.pi)
@@ -487,9 +502,12 @@ def _seen_kernel(bearing_table, distance_table, heading, angles, half, reach_sla
         )
 
 
-def seen_cells(bearing_table, distance_table, heading_rad, angles, half, reach_slack) -> np.ndarray:
+def seen_cells(
+    bearing_table, distance_table, heading_rad, angles, half, scan, order, slack_m
+) -> np.ndarray:
     """``LocalMap.seen`` from its per-grid tables ((n, n) bearing and distance of every cell
-    centre) and the sorted beam angles with their half spacings and reaches (+ slack)."""
+    centre), the sorted beam angles with their half spacings, the (validated) ``scan`` and
+    ``order`` (its beams in angle order); a beam's reach counts ``slack_m`` further."""
     out = np.empty(bearing_table.shape, dtype=np.bool_)
     _seen_kernel(
         bearing_table.reshape(-1),
@@ -497,7 +515,11 @@ def seen_cells(bearing_table, distance_table, heading_rad, angles, half, reach_s
         float(heading_rad),
         angles,
         half,
-        reach_slack,
+        np.ascontiguousarray(scan.ranges_m, dtype=np.float64),
+        np.ascontiguousarray(order, dtype=np.int64),
+        float(scan.range_min_m),
+        float(scan.range_max_m),
+        float(slack_m),
         out.reshape(-1),
     )
     return out

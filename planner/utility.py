@@ -61,7 +61,6 @@ from __future__ import annotations
 
 import math
 import os
-from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -80,6 +79,7 @@ __all__ = [
     "cost_to_go_clearance",
     "default_solver",
     "extract_path",
+    "move_penalty",
     "resolve_goal",
     "solver_info",
     "unseen_penalty",
@@ -231,16 +231,19 @@ _cycle_solver: ContextVar[str | None] = ContextVar("planner_cycle_solver", defau
 """The solver of the planner cycle running in this thread (None outside a cycle)."""
 
 
-@contextmanager
-def one_solver_per_cycle():
+class one_solver_per_cycle:
     """Decide the solver once for what runs inside (one planner cycle): every stage asks
     :func:`default_solver` a dozen times a cycle, and reading the environment each time cost
-    some 30 microseconds a cycle. Per thread (a context variable), nestable."""
-    token = _cycle_solver.set(default_solver())
-    try:
-        yield
-    finally:
-        _cycle_solver.reset(token)
+    some 30 microseconds a cycle. Per thread (a context variable), nestable. A class, not a
+    generator: entering and leaving cost a microsecond, not several."""
+
+    __slots__ = ("_token",)
+
+    def __enter__(self):
+        self._token = _cycle_solver.set(default_solver())
+
+    def __exit__(self, *exc):
+        _cycle_solver.reset(self._token)
 
 
 _default_memo: list = [None, None]
@@ -284,13 +287,14 @@ def resolve_goal(lmap: LocalMap, goal_xy) -> Goal:
     if not (np.isfinite(gx) and np.isfinite(gy)):
         raise ValueError(f"goal must be two finite numbers, got {goal_xy!r}")
     spec = lmap.spec
+    iy, ix = spec.world_to_cell(gx, gy)
+    inside = 0 <= iy < spec.n_cells and 0 <= ix < spec.n_cells
+    if inside and not lmap.thickened[iy, ix]:  # the common case first: no pass over the map
+        return Goal((gx, gy), True, (iy, ix), 0.0, True)
     if lmap.thickened.all():
         return Goal((gx, gy), False, None, 0.0, False)
-    iy, ix = spec.world_to_cell(gx, gy)
-    if not (0 <= iy < spec.n_cells and 0 <= ix < spec.n_cells):
+    if not inside:
         return Goal((gx, gy), False, None, 0.0, True)
-    if not lmap.thickened[iy, ix]:
-        return Goal((gx, gy), True, (iy, ix), 0.0, True)
     free = ~lmap.thickened
     # The free cell whose centre is nearest to the goal point itself. Measured from the goal's
     # cell centre instead, lattice distances tie often and the tie would be broken by scan
@@ -304,20 +308,27 @@ def resolve_goal(lmap: LocalMap, goal_xy) -> Goal:
     return Goal((gx, gy), True, (int(fy[best]), int(fx[best])), float(d[best]), True)
 
 
-def _virtual_goal_weights(spec: GridSpec, goal: Goal, free: np.ndarray) -> np.ndarray:
-    """(ny*nx,) cost of the edge "cell -> virtual goal" (inf where there is no such edge)."""
+def _virtual_goal_weights(
+    spec: GridSpec, goal: Goal, free: np.ndarray
+) -> tuple[np.ndarray, tuple[float, float] | None]:
+    """(ny*nx,) cost of the edge "cell -> virtual goal" (inf where there is no such edge), and
+    (smallest, largest) of those costs (None: no edge)."""
     w = np.full(spec.shape, np.inf)
     if goal.cell is not None:
         w[goal.cell] = 0.0
-    elif goal.free_exists:
+        return w.reshape(-1), (0.0, 0.0)
+    if goal.free_exists:
         border = np.zeros(spec.shape, dtype=bool)
         border[0, :] = border[-1, :] = border[:, 0] = border[:, -1] = True
         border &= free
         iy, ix = np.nonzero(border)
         dx, dy = spec.cell_centres_offsets(iy, ix)  # from the centre, as in resolve_goal
         gx, gy = goal.requested_xy_m
-        w[iy, ix] = np.hypot(dx - (gx - spec.centre_xy_m[0]), dy - (gy - spec.centre_xy_m[1]))
-    return w.reshape(-1)
+        costs = np.hypot(dx - (gx - spec.centre_xy_m[0]), dy - (gy - spec.centre_xy_m[1]))
+        w[iy, ix] = costs
+        if costs.size:
+            return w.reshape(-1), (float(costs.min()), float(costs.max()))
+    return w.reshape(-1), None
 
 
 # --------------------------------------------------------------------------------------------
@@ -393,46 +404,82 @@ def _grid_step_tuple(cell_m: float) -> tuple[float, ...]:
 def _cost_to_go_2d_weighted(
     lmap: LocalMap,
     goal_xy,
-    penalty_per_cell: np.ndarray | None,
+    penalty: tuple[np.ndarray | None, float],
     kind: str,
-    solver: str | None,
+    solver: str,
     final_cells: np.ndarray | None = None,
 ) -> Utility:
-    solver = _checked_solver(solver)
+    """``penalty``: (per cell or None, its largest value), from :func:`move_penalty`."""
     spec = lmap.spec
     n = spec.n_cells
-    free = ~lmap.thickened
+    blocked = lmap.thickened
+    free = ~blocked
     goal = resolve_goal(lmap, goal_xy)
-    seed = _virtual_goal_weights(spec, goal, free)
+    seed, seed_range = _virtual_goal_weights(spec, goal, free)
+    per_cell, largest = penalty
     solved = None
     unfinished = None
     if solver == "numba":
         step_m = _grid_step_costs(spec.cell_m)
-        solved = _compiled_module().solve_grid(free, step_m, penalty_per_cell, seed, final_cells)
+        solved = _compiled_module().solve_grid(
+            free, step_m, per_cell, seed, final_cells, penalty_max=largest, seed_range=seed_range
+        )
         if solved is not None:
             solved, unfinished = solved[:2], solved[2]
     if solved is None:  # scipy asked for, or costs unfit for buckets
         solver = "scipy"
         g = _graph_2d(n)
-        data = np.concatenate([_edge_weights_2d(free, spec.cell_m, penalty_per_cell), seed])
+        data = np.concatenate([_edge_weights_2d(free, spec.cell_m, per_cell), seed])
         solved = _solve(g.indptr, g.indices, data, n * n)
     dist, nxt = solved
-    dist = dist.reshape(spec.shape)  # a view: finishing the solve fills it in place
-    dist[~free] = np.inf  # (neither solver enters a thickened cell: inf there already)
+    # A view: finishing the solve fills it in place. Neither solver enters a thickened cell
+    # (no move into one, no seed in one), so those stay inf.
+    dist = dist.reshape(spec.shape)
     final = None if unfinished is None else final_cells
-    return Utility(dist, nxt, goal, kind, spec, ~free, None, solver, final, unfinished)
+    return Utility(dist, nxt, goal, kind, spec, blocked, None, solver, final, unfinished)
 
 
 def unseen_penalty(lmap: LocalMap, unseen_factor: float) -> np.ndarray | None:
     """(ny, nx) extra cost per metre (dimensionless) of moving into cells the scan has not
     seen: ``unseen_factor - 1`` there, 0 elsewhere; None when the factor is 1 (the paper's map,
     in which everything but the walls is free alike)."""
-    if not (np.isfinite(unseen_factor) and unseen_factor >= 1.0):
-        raise ValueError(f"unseen cost factor must be >= 1, got {unseen_factor!r}")
+    _check_unseen_factor(unseen_factor)
     if unseen_factor == 1.0:
         return None
     # (f - 1) * 1.0 where unseen and (f - 1) * 0.0 = +0.0 where seen, in one pass.
     return np.where(lmap.seen, 0.0, unseen_factor - 1.0)
+
+
+def _check_unseen_factor(unseen_factor: float) -> None:
+    if not (np.isfinite(unseen_factor) and unseen_factor >= 1.0):
+        raise ValueError(f"unseen cost factor must be >= 1, got {unseen_factor!r}")
+
+
+def move_penalty(
+    lmap: LocalMap,
+    unseen_factor: float,
+    clearance: tuple[float, float] | None = None,
+    solver: str | None = None,
+) -> tuple[np.ndarray | None, float]:
+    """(penalty (ny, nx) dimensionless or None, its largest value): a move into a cell costs
+    ``1 + penalty`` times its length. ``clearance`` = (a per metre, theta_m): DCEF's
+    ``a * max(0, theta - clearance)``; plus :func:`unseen_penalty`. None when neither applies.
+    The compiled path computes the same bits in one pass, its largest value on the way."""
+    _check_unseen_factor(unseen_factor)
+    seen = lmap.seen if unseen_factor != 1.0 else None
+    if clearance is None and seen is None:
+        return None, 0.0
+    if _checked_solver(solver) == "numba":
+        return _compiled_module().move_penalty(
+            lmap.distance_m, seen, clearance, unseen_factor - 1.0
+        )
+    penalty = unseen_penalty(lmap, unseen_factor)
+    if clearance is not None:
+        a, theta_m = clearance
+        capped = np.minimum(lmap.distance_m, theta_m)  # inf-safe; centre-to-wall distance
+        near = a * np.maximum(0.0, theta_m - capped)  # (ny, nx), dimensionless
+        penalty = near if penalty is None else near + penalty
+    return penalty, float(penalty.max())
 
 
 def cost_to_go_2d(
@@ -452,7 +499,8 @@ def cost_to_go_2d(
     on first access to the result's ``cost_to_go`` / ``next_node`` (compiled solver only;
     None: solve it all now).
     """
-    penalty = unseen_penalty(lmap, unseen_factor)
+    solver = _checked_solver(solver)
+    penalty = move_penalty(lmap, unseen_factor, solver=solver)
     return _cost_to_go_2d_weighted(lmap, goal_xy, penalty, "2d", solver, final_cells)
 
 
@@ -477,11 +525,8 @@ def cost_to_go_clearance(
     """
     if not (np.isfinite(a) and a >= 0 and np.isfinite(theta_m) and theta_m >= 0):
         raise ValueError(f"clearance reward needs a >= 0 and theta_m >= 0, got {a=} {theta_m=}")
-    clearance = np.minimum(lmap.distance_m, theta_m)  # inf-safe; centre-to-wall distance
-    penalty = a * np.maximum(0.0, theta_m - clearance)  # (ny, nx), dimensionless
-    unseen = unseen_penalty(lmap, unseen_factor)
-    if unseen is not None:
-        penalty = penalty + unseen
+    solver = _checked_solver(solver)
+    penalty = move_penalty(lmap, unseen_factor, (a, theta_m), solver)
     return _cost_to_go_2d_weighted(lmap, goal_xy, penalty, "clearance", solver, final_cells)
 
 
@@ -618,29 +663,31 @@ def cost_to_go_3d(
     solver = _checked_solver(solver)
     spec = lmap.spec
     n = spec.n_cells
-    free = ~lmap.thickened
+    blocked = lmap.thickened
+    free = ~blocked
     goal = resolve_goal(lmap, goal_xy)
-    seed = _virtual_goal_weights(spec, goal, free)
+    seed, seed_range = _virtual_goal_weights(spec, goal, free)
     turn_step_m = turn_cost_m * 4.0 / k
     solved = None
     unfinished = None
-    penalty = unseen_penalty(lmap, unseen_factor)
+    penalty, largest = move_penalty(lmap, unseen_factor, solver=solver)
     if solver == "numba":
         steps, swept, length_cells = _lattice_moves(k)
         forward_m = length_cells * spec.cell_m  # as the scipy path's fwd_cost
         solved = _compiled_module().solve_lattice(
-            free, steps, swept, forward_m, turn_step_m, seed, penalty, final_cells
-        )
+            free, steps, swept, forward_m, turn_step_m, seed, penalty, final_cells,
+            penalty_max=largest, seed_range=seed_range,
+        )  # fmt: skip
         if solved is not None:
             solved, unfinished = solved[:2], solved[2]
     if solved is None:  # scipy asked for, or costs unfit for buckets (a turn cost of 0)
         solver = "scipy"
         solved = _lattice_scipy(free.reshape(-1), seed, n, k, spec.cell_m, turn_step_m, penalty)
-    dist = solved[0].reshape(k, n, n)  # a view: finishing the solve fills it in place
-    dist[:, ~free] = np.inf
+    # A view: finishing the solve fills it in place; thickened cells stay inf (as in 2-D).
+    dist = solved[0].reshape(k, n, n)
     headings = 2.0 * np.pi * np.arange(k) / k
     final = None if unfinished is None else final_cells
-    return Utility(dist, solved[1], goal, "3d", spec, ~free, headings, solver, final, unfinished)
+    return Utility(dist, solved[1], goal, "3d", spec, blocked, headings, solver, final, unfinished)
 
 
 def _lattice_scipy(
@@ -720,10 +767,10 @@ def extract_path(
         nearest = int(np.argmin((fy - iy) ** 2 + (fx - ix) ** 2))
         node = layer_base + int(finite[nearest])
         prefix = [(float(start_xy[0]), float(start_xy[1]))]
-    if _kernels(None) is not None:  # the same walk, compiled
-        from planner.lookup_kernels import policy_cells
+    if _kernels(None) is not None:  # the same walk and centres, compiled
+        from planner.lookup_kernels import policy_path
 
-        cells = policy_cells(next_node, node, n_cells)
+        path = policy_path(next_node, node, spec)
     else:
         cells = [node % n_cells]
         for _ in range(flat_cost.size):
@@ -733,7 +780,7 @@ def extract_path(
             cell = node % n_cells
             if cell != cells[-1]:
                 cells.append(cell)
-    cy, cx = np.divmod(np.asarray(cells), spec.n_cells)
-    wx, wy = spec.cells_to_world(cy, cx)
-    path = np.stack([wx, wy], axis=1)
+        cy, cx = np.divmod(np.asarray(cells), spec.n_cells)
+        wx, wy = spec.cells_to_world(cy, cx)
+        path = np.stack([wx, wy], axis=1)
     return np.concatenate([np.array(prefix).reshape(-1, 2), path]) if prefix else path

@@ -226,3 +226,28 @@ def test_dynamic_windows_are_the_same_bits_in_both_paths(data):
     for a, b in zip(*windows, strict=True):
         assert_array_equal(b, a)
         assert b.dtype == a.dtype and b.shape == a.shape
+
+
+@SETTINGS
+@given(
+    case=scans(),
+    a=st.sampled_from([0.0, 1.0, 10.0, 37.5]),
+    theta=st.sampled_from([0.0, 0.3, 0.6, 2.0]),
+    unseen=st.sampled_from([1.0, 1.5, 4.0]),
+    with_clearance=st.booleans(),
+)
+def test_move_penalty_is_the_same_bits_in_both_paths(case, a, theta, unseen, with_clearance):
+    """DCEF's clearance penalty plus the unseen penalty, and their largest value, compiled
+    against numpy (walls at every distance, inf where the scan has none, cells seen or not)."""
+    from planner.utility import move_penalty
+
+    lmap, _ = both_maps(*case)
+    clearance = (a, theta) if with_clearance else None
+    numpy_pen, numpy_max = move_penalty(lmap, unseen, clearance, solver="scipy")
+    fast_pen, fast_max = move_penalty(lmap, unseen, clearance, solver="numba")
+    if numpy_pen is None:
+        assert fast_pen is None and unseen == 1.0 and clearance is None
+        return
+    assert_array_equal(fast_pen, numpy_pen)
+    assert fast_max == numpy_max == numpy_pen.max()
+    assert np.signbit(fast_pen).sum() == np.signbit(numpy_pen).sum() == 0  # no -0.0 either
