@@ -170,7 +170,7 @@ def _ring(width: float, seeds: tuple[float, float], max_edge: float, capacity: i
     # Pending entries span at most the seeds' spread plus one edge; a power of two makes the
     # ring index a mask instead of a division.
     span = int((hi - d0) / width) + int(max_edge / width) + 3
-    head = np.full(1 << int(np.ceil(np.log2(span))), -1, dtype=np.int32)
+    head = np.full(1 << (span - 1).bit_length(), -1, dtype=np.int32)  # 2 ** ceil(log2(span))
     nodes = np.empty(capacity, dtype=np.int32)
     links = np.empty(capacity, dtype=np.int32)
     return nodes, links, head, d0, 1.0 / width

@@ -64,6 +64,9 @@ def stopping_room_m(v_mps, model: RobotModel):
     cycle is short against the horizon. With the paper's 1 s per DEF3D cycle it is not: at
     1 m/s the robot drives 1 m under the command before it can brake 0.5 m more, so an arc
     free for the 1 s horizon alone is not enough."""
+    if isinstance(v_mps, float):  # one speed: the same arithmetic on a Python float
+        v = abs(v_mps)
+        return v * model.control_period_s + v * v / (2.0 * model.brake_mps2)
     v = np.abs(np.asarray(v_mps, dtype=float))
     return v * model.control_period_s + v**2 / (2.0 * model.brake_mps2)
 
@@ -259,7 +262,7 @@ class LocalPlanner:
         robot_cost = 0.0
         if utility is not None:
             path = ctx.cached(
-                f"path:{id(utility)}",
+                ("path", id(utility)),
                 lambda: extract_path(utility, pose[:2], start_heading_rad=pose[2]),
                 stage="path",
             )

@@ -536,7 +536,8 @@ class LocalMap:
         dy = np.asarray(dy, dtype=float)
         kernels = _kernels(solver)
         if kernels is not None:
-            bx, by = np.broadcast_arrays(dx, dy)
+            # One point (the robot's, every cycle) needs no broadcasting (~5 us).
+            bx, by = (dx, dy) if dx.shape == dy.shape else np.broadcast_arrays(dx, dy)
             out = kernels.point_distances(
                 np.ascontiguousarray(bx).reshape(-1),
                 np.ascontiguousarray(by).reshape(-1),

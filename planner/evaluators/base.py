@@ -80,14 +80,15 @@ class CycleContext:
     robot_wall_distance_m: float = np.inf
     """Exact distance from the robot's centre to the nearest wall point of the scan, metres."""
     cache: dict = field(default_factory=dict)
-    """Shared per-cycle results, keyed by what they are (e.g. ``"utility:2d"``)."""
+    """Shared per-cycle results, keyed by what they are (e.g. ``("utility", "2d", factor)``:
+    tuples, which hash faster than formatted strings)."""
     timings_ms: dict = field(default_factory=dict)
     state_cells: np.ndarray | None = None
     """(ny, nx) bool: every cell an interpolated lookup at a candidate's projected state or at
     the robot's pose reads (``planner.interpolation.stencil_cells``), or None (unknown: the
     utilities are solved over the whole map before they are returned)."""
 
-    def cached(self, key: str, compute: Callable[[], object], *, stage: str | None = None):
+    def cached(self, key, compute: Callable[[], object], *, stage: str | None = None):
         """``cache[key]``, computing it once; time it under ``stage`` if given."""
         if key not in self.cache:
             t0 = time.perf_counter()
@@ -124,7 +125,7 @@ class CycleContext:
     def utility_2d(self) -> Utility:
         f = self.config.unseen_cost_factor
         return self.cached(
-            f"utility:2d:{f}",
+            ("utility", "2d", f),
             lambda: cost_to_go_2d(
                 self.lmap, self.goal_xy, unseen_factor=f, final_cells=self.lookup_cells
             ),
@@ -134,7 +135,7 @@ class CycleContext:
     def utility_clearance(self) -> Utility:
         c = self.config
         return self.cached(
-            f"utility:clearance:{c.clearance_a}:{c.clearance_theta_m}:{c.unseen_cost_factor}",
+            ("utility", "clearance", c.clearance_a, c.clearance_theta_m, c.unseen_cost_factor),
             lambda: cost_to_go_clearance(
                 self.lmap,
                 self.goal_xy,
@@ -149,7 +150,7 @@ class CycleContext:
     def utility_3d(self) -> Utility:
         c = self.config
         return self.cached(
-            f"utility:3d:{c.k_orientations}:{c.turn_cost_m}:{c.unseen_cost_factor}",
+            ("utility", "3d", c.k_orientations, c.turn_cost_m, c.unseen_cost_factor),
             lambda: cost_to_go_3d(
                 self.lmap,
                 self.goal_xy,
@@ -178,7 +179,7 @@ class CycleContext:
         if not self.config.fill_near_walls and not self.robot_near_thickened:
             return cost
         return self.cached(
-            f"lookup:{id(utility)}:{cells is not None}",
+            ("lookup", id(utility), cells is not None),
             lambda: escape_fill(
                 cost, self.lmap, self.config.escape_weight, within_m=self._escape_within_m
             ),
