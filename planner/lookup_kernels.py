@@ -37,40 +37,53 @@ def _sum9(a):
     return (((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))) + a[8]
 
 
-@numba.njit(cache=True, inline="always")
-def _stencil_point(dx, dy, half_size_m, cell_m, n, wts, iys, ixs):
-    """The 3 x 3 stencil of one point: float32 weights into ``wts`` and the neighbours' cells
-    into ``iys``/``ixs`` (out of the map: -1 or n), in the order (dy, dx) = (-1, -1), (-1, 0), ..."""
-    fx = (dx + half_size_m) / cell_m - 0.5
-    fy = (dy + half_size_m) / cell_m - 0.5
-    cy = min(max(math.floor(fy + 0.5), -1.0), float(n))
-    cx = min(max(math.floor(fx + 0.5), -1.0), float(n))
-    ry = np.float32(fy - cy)
-    rx = np.float32(fx - cx)
-    j = 0
-    for oy in range(-1, 2):
-        for ox in range(-1, 2):
-            ddy = np.float32(oy) - ry
-            ddx = np.float32(ox) - rx
-            w = _RADIUS_CELLS - np.sqrt(ddy * ddy + ddx * ddx)
-            wts[j] = w if w > np.float32(0.0) else np.float32(0.0)
-            iys[j] = int(cy) + oy
-            ixs[j] = int(cx) + ox
-            j += 1
-
-
-@numba.njit(cache=True, inline="always")
-def _interpolate_point(grid, layer, n, wts, iys, ixs, w_ok, prods):
-    """The weighted mean of the finite neighbour values of ``grid[layer]``; inf if none."""
+@numba.njit(cache=True)
+def _stencils(dx, dy, half_size_m, cell_m, n):
+    """Every point's 3 x 3 stencil: its centre cell (``cy``, ``cx`` (P,), clipped to one cell
+    beyond the map) and the float32 weights ``wts`` (9, P) of its neighbours in the order
+    (dy, dx) = (-1, -1), (-1, 0), ... Neighbour by neighbour over all points, so the square
+    roots run as vector instructions (9 scalar ones a point cost about half the lookup); the
+    same float32 operations as the numpy path's (P, 9) temporaries."""
+    p = dx.size
+    cys = np.empty(p, dtype=np.int64)
+    cxs = np.empty(p, dtype=np.int64)
+    ry = np.empty(p, dtype=np.float32)
+    rx = np.empty(p, dtype=np.float32)
+    for i in range(p):
+        fx = (dx[i] + half_size_m) / cell_m - 0.5
+        fy = (dy[i] + half_size_m) / cell_m - 0.5
+        cy = min(max(math.floor(fy + 0.5), -1.0), float(n))
+        cx = min(max(math.floor(fx + 0.5), -1.0), float(n))
+        ry[i] = np.float32(fy - cy)
+        rx[i] = np.float32(fx - cx)
+        cys[i] = int(cy)
+        cxs[i] = int(cx)
+    wts = np.empty((9, p), dtype=np.float32)
     for j in range(9):
-        iy = iys[j]
-        ix = ixs[j]
+        oy = np.float32(j // 3 - 1)
+        ox = np.float32(j % 3 - 1)
+        row = wts[j]
+        for i in range(p):
+            ddy = oy - ry[i]
+            ddx = ox - rx[i]
+            w = _RADIUS_CELLS - np.sqrt(ddy * ddy + ddx * ddx)
+            row[i] = w if w > np.float32(0.0) else np.float32(0.0)
+    return cys, cxs, wts
+
+
+@numba.njit(cache=True, inline="always")
+def _interpolate_point(grid, layer, n, cy, cx, wts, i, w_ok, prods):
+    """The weighted mean of the finite neighbour values of ``grid[layer]`` around point ``i``
+    of :func:`_stencils`; inf if none."""
+    for j in range(9):
+        iy = cy + j // 3 - 1
+        ix = cx + j % 3 - 1
         value = np.inf
         if 0 <= iy < n and 0 <= ix < n:
             value = grid[layer, iy, ix]
         if np.isfinite(value):
-            w_ok[j] = wts[j]
-            prods[j] = np.float64(wts[j]) * value
+            w_ok[j] = wts[j, i]
+            prods[j] = np.float64(wts[j, i]) * value
         else:
             w_ok[j] = np.float32(0.0)
             prods[j] = np.float64(np.float32(0.0)) * 0.0
@@ -81,24 +94,13 @@ def _interpolate_point(grid, layer, n, wts, iys, ixs, w_ok, prods):
 
 
 @numba.njit(cache=True)
-def _scratch():
-    """The per-point scratch of the stencil: weights, finite weights, products, cells."""
-    return (
-        np.empty(9, dtype=np.float32),
-        np.empty(9, dtype=np.float32),
-        np.empty(9),
-        np.empty(9, dtype=np.int64),
-        np.empty(9, dtype=np.int64),
-    )
-
-
-@numba.njit(cache=True)
 def _sample_kernel(grid, dx, dy, half_size_m, cell_m, out):
     n = grid.shape[1]
-    wts, w_ok, prods, iys, ixs = _scratch()
+    cys, cxs, wts = _stencils(dx, dy, half_size_m, cell_m, n)
+    w_ok = np.empty(9, dtype=np.float32)
+    prods = np.empty(9)
     for i in range(dx.size):
-        _stencil_point(dx[i], dy[i], half_size_m, cell_m, n, wts, iys, ixs)
-        out[i] = _interpolate_point(grid, 0, n, wts, iys, ixs, w_ok, prods)
+        out[i] = _interpolate_point(grid, 0, n, cys[i], cxs[i], wts, i, w_ok, prods)
 
 
 @numba.njit(cache=True)
@@ -107,7 +109,9 @@ def _sample_3d_kernel(grid3, dx, dy, theta, half_size_m, cell_m, out):
     n = grid3.shape[1]
     two_pi = 2.0 * np.pi
     layer_rad = two_pi / k
-    wts, w_ok, prods, iys, ixs = _scratch()
+    cys, cxs, wts = _stencils(dx, dy, half_size_m, cell_m, n)
+    w_ok = np.empty(9, dtype=np.float32)
+    prods = np.empty(9)
     for i in range(dx.size):
         # np.mod(theta, 2 pi): fmod, plus the divisor for a negative remainder, +0 for zero.
         m = np.fmod(theta[i], two_pi)
@@ -120,9 +124,8 @@ def _sample_3d_kernel(grid3, dx, dy, theta, half_size_m, cell_m, out):
         lo = int(base) % k
         hi = (lo + 1) % k
         frac = pos - float(base)
-        _stencil_point(dx[i], dy[i], half_size_m, cell_m, n, wts, iys, ixs)
-        v_lo = _interpolate_point(grid3, lo, n, wts, iys, ixs, w_ok, prods)
-        v_hi = _interpolate_point(grid3, hi, n, wts, iys, ixs, w_ok, prods)
+        v_lo = _interpolate_point(grid3, lo, n, cys[i], cxs[i], wts, i, w_ok, prods)
+        v_hi = _interpolate_point(grid3, hi, n, cys[i], cxs[i], wts, i, w_ok, prods)
         ok_lo = np.isfinite(v_lo)
         ok_hi = np.isfinite(v_hi)
         if ok_lo and ok_hi:
@@ -170,7 +173,7 @@ def sample_cost_3d(
 @numba.njit(cache=True)
 def _stencil_cells_kernel(dx, dy, half_size_m, cell_m, out):
     n = out.shape[0]
-    # The nearest centre of every point (_stencil_point's, clipped to one cell beyond the
+    # The nearest centre of every point (_stencils', clipped to one cell beyond the
     # map), marked on a grid with a ring of one cell around the map, then grown by the 3 x 3
     # neighbourhood within the marked centres' bounding box: far fewer stores than 9 a point
     # (consecutive states of an arc share their centres).
