@@ -470,13 +470,12 @@ class LocalMap:
             return np.ones(self.spec.shape, dtype=bool)
         scan = self.scan
         order, angles, half = _beam_table(np.asarray(scan.angles_rad, dtype=float).tobytes())
-        bearing_table, distance_table = _cell_polar(self.spec.n_cells, self.spec.cell_m)
         slack = 0.5 * self.spec.cell_m
         kernels = _kernels(None)
         if kernels is not None:  # the same, the reaches below included, in one call
-            return kernels.seen_cells(
-                bearing_table, distance_table, self.heading_rad, angles, half, scan, order, slack
-            )
+            polar = _cell_polar_order(self.spec.n_cells, self.spec.cell_m)
+            return kernels.seen_cells(polar, self.heading_rad, angles, half, scan, order, slack)
+        bearing_table, distance_table = _cell_polar(self.spec.n_cells, self.spec.cell_m)
         ranges = np.asarray(scan.ranges_m, dtype=float)[order]
         # A miss (at or beyond the maximum range) saw free space all the way; NaN, zero,
         # negative or below-minimum readings saw nothing.
@@ -570,6 +569,18 @@ def _cell_polar(n_cells: int, cell_m: float) -> tuple[np.ndarray, np.ndarray]:
     bearing.flags.writeable = False
     distance.flags.writeable = False
     return bearing, distance
+
+
+@lru_cache(maxsize=8)
+def _cell_polar_order(n_cells: int, cell_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_cell_polar`'s cells sorted by bearing: (flat cell indices (n*n,) int64, their
+    bearings, their distances), for the compiled seen layer's walk round the robot."""
+    bearing, distance = _cell_polar(n_cells, cell_m)
+    perm = np.argsort(bearing.reshape(-1), kind="stable")
+    out = (perm, bearing.reshape(-1)[perm], distance.reshape(-1)[perm])
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 @lru_cache(maxsize=8)

@@ -429,17 +429,12 @@ def mod_2pi(y):
     return m
 
 
-_SEEN_BUCKETS_PER_BEAM = 8
-"""Buckets of the bearing -> beam table per beam: the beam after a bearing is then nearly always
-the bucket's own, and the search walks no step."""
-
-
 @numba.njit(cache=True)
 def _seen_kernel(
-    bearing_table, distance_table, heading, angles, half, ranges, order, r_min, r_max, slack, out
-):
+    perm, sorted_bearing, sorted_distance, heading, angles, half, ranges, order, r_min, r_max,
+    slack, out,
+):  # fmt: skip
     n_beams = angles.size
-    n_cells = bearing_table.size
     # How far each beam (in angle order) saw, plus the slack: a valid return its range, a miss
     # (at or beyond the maximum range) all of it, anything else (NaN, zero, negative, below
     # the minimum) nothing; LocalMap.seen's numpy path, beam by beam.
@@ -453,65 +448,55 @@ def _seen_kernel(
         else:
             reach = 0.0
         reach_slack[b] = reach + slack
-    # first_at[b]: how many angles lie below bucket b's lower edge (np.searchsorted, "left").
-    n_buckets = _SEEN_BUCKETS_PER_BEAM * n_beams
-    per_rad = n_buckets / (2.0 * np.pi)
-    first_at = np.empty(n_buckets + 1, dtype=np.int32)
-    i = 0
-    for b in range(n_buckets + 1):
-        edge = b / per_rad
-        while i < n_beams and angles[i] < edge:
-            i += 1
-        first_at[b] = i
-    # Pass 1: every cell's bearing and np.searchsorted(angles, bearing), walked to from its
-    # bucket's count (the bucket index is a guess; the walk settles it exactly either way).
-    bearings = np.empty(n_cells)
-    after = np.empty(n_cells, dtype=np.int32)
-    for c in range(n_cells):
-        bearing = mod_2pi(bearing_table[c] - heading)
-        hi = first_at[min(int(bearing * per_rad), n_buckets)]
+    # The cells in the order of their world bearing (``perm``, fixed per grid): the bearing
+    # relative to the robot then rises from cell to cell but at most twice (where it wraps
+    # round), so np.searchsorted(angles, bearing) is a pointer moved a step now and then.
+    # The pointer is walked both ways, so the answer never depends on that order.
+    last = n_beams - 1
+    hi = 0
+    for c in range(perm.size):
+        bearing = mod_2pi(sorted_bearing[c] - heading)
         while hi > 0 and angles[hi - 1] >= bearing:
             hi -= 1
         while hi < n_beams and angles[hi] < bearing:
             hi += 1
-        bearings[c] = bearing
-        after[c] = hi
-    # Pass 2 (branch-free but at the wrap): the two neighbouring beams. Between them
-    # angles[lo] < bearing <= angles[hi], so the gaps are differences of ordered numbers, which
-    # np.mod leaves as they are; across the wrap it adds 2 pi.
-    last = n_beams - 1
-    for c in range(n_cells):
-        hi = after[c]
-        bearing = bearings[c]
+        # The two neighbouring beams. Between them angles[lo] < bearing <= angles[hi], so the
+        # gaps are differences of ordered numbers, which np.mod leaves as they are; across
+        # the wrap it adds 2 pi.
         if hi == 0:
             lo = last
+            up = 0
             gap_lo = mod_2pi(bearing - angles[lo])
-            gap_hi = angles[hi] - bearing
+            gap_hi = angles[up] - bearing
         elif hi == n_beams:
-            hi = 0
+            up = 0
             lo = last
             gap_lo = bearing - angles[lo]
-            gap_hi = mod_2pi(angles[hi] - bearing)
+            gap_hi = mod_2pi(angles[up] - bearing)
         else:
+            up = hi
             lo = hi - 1
             gap_lo = bearing - angles[lo]
-            gap_hi = angles[hi] - bearing
-        d = distance_table[c]
-        out[c] = ((gap_lo <= half[lo]) & (d <= reach_slack[lo])) | (
-            (gap_hi <= half[hi]) & (d <= reach_slack[hi])
+            gap_hi = angles[up] - bearing
+        d = sorted_distance[c]
+        out[perm[c]] = ((gap_lo <= half[lo]) & (d <= reach_slack[lo])) | (
+            (gap_hi <= half[up]) & (d <= reach_slack[up])
         )
 
 
-def seen_cells(
-    bearing_table, distance_table, heading_rad, angles, half, scan, order, slack_m
-) -> np.ndarray:
-    """``LocalMap.seen`` from its per-grid tables ((n, n) bearing and distance of every cell
-    centre), the sorted beam angles with their half spacings, the (validated) ``scan`` and
-    ``order`` (its beams in angle order); a beam's reach counts ``slack_m`` further."""
-    out = np.empty(bearing_table.shape, dtype=np.bool_)
+def seen_cells(polar_order, heading_rad, angles, half, scan, order, slack_m) -> np.ndarray:
+    """``LocalMap.seen`` from the grid's cells in bearing order (``polar_order`` = (flat cell
+    indices, their world bearings, their distances from the centre), fixed per grid), the
+    sorted beam angles with their half spacings, the (validated) ``scan`` and ``order`` (its
+    beams in angle order); a beam's reach counts ``slack_m`` further. (n, n) bool for an
+    n x n grid."""
+    perm, sorted_bearing, sorted_distance = polar_order
+    n = math.isqrt(perm.size)
+    out = np.empty((n, n), dtype=np.bool_)
     _seen_kernel(
-        bearing_table.reshape(-1),
-        distance_table.reshape(-1),
+        perm,
+        sorted_bearing,
+        sorted_distance,
         float(heading_rad),
         angles,
         half,

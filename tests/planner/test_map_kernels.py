@@ -251,3 +251,29 @@ def test_move_penalty_is_the_same_bits_in_both_paths(case, a, theta, unseen, wit
     assert_array_equal(fast_pen, numpy_pen)
     assert fast_max == numpy_max == numpy_pen.max()
     assert np.signbit(fast_pen).sum() == np.signbit(numpy_pen).sum() == 0  # no -0.0 either
+
+
+@SETTINGS
+@given(
+    case=scans(),
+    heading=st.sampled_from(
+        [0.0, -0.0, np.pi, -np.pi, 2 * np.pi, -2 * np.pi, 2 * np.pi - 1e-15, 1e-300, 57.3, -1e3]
+    ),
+    cells=st.sampled_from([(100, 0.1), (37, 0.07), (8, 0.5)]),
+)
+def test_seen_layer_at_any_heading(case, heading, cells):
+    """The compiled seen layer walks the cells in bearing order; the bearing relative to the
+    robot wraps round once or twice in that order wherever the heading puts it (exactly at
+    the cells' bearings, multiples of 2 pi away, far outside one turn)."""
+    scan, pose = case
+    pose = (pose[0], pose[1], heading)
+    n, cell_m = cells
+    maps = []
+    for solver in ("scipy", "numba"):
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setenv("LAP_SOLVER", solver)
+            lmap = LocalMap.from_scan(
+                scan, pose, robot_radius_m=RADIUS_M, margin_m=0.1, size_m=n * cell_m, cell_m=cell_m
+            )
+            maps.append(lmap.seen)
+    assert_array_equal(maps[1], maps[0])
