@@ -36,8 +36,8 @@ from planner.evaluators.base import (
     evaluator_names,
     get_evaluator,
 )
-from planner.grid import LocalMap, Scan, _kernels, validate_pose
-from planner.interpolation import sample_cost, sample_cost_3d, stencil_cells
+from planner.grid import LocalMap, Scan, validate_pose
+from planner.interpolation import sample_cost, sample_cost_3d
 from planner.monitor import CirclingMonitor, RateMonitor
 from planner.utility import Utility, extract_path, one_solver_per_cycle
 
@@ -243,7 +243,7 @@ class LocalPlanner:
             robot_wall_distance_m=d0,
             timings_ms=timings,
             # Where this cycle's lookups fall: a compiled solve may stop once they are final.
-            state_cells=stencil_cells(lmap, batch.dx_m, batch.dy_m) if _kernels(None) else None,
+            state_offsets=(batch.dx_m, batch.dy_m),
         )
         return ctx, batch
 

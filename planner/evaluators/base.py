@@ -23,8 +23,14 @@ import numpy as np
 
 from planner.config import PlannerConfig
 from planner.dynamics import RobotModel, TrajectoryBatch
-from planner.grid import LocalMap
-from planner.interpolation import escape_fill, escape_window, sample_cost, sample_cost_3d
+from planner.grid import LocalMap, _kernels
+from planner.interpolation import (
+    escape_fill,
+    escape_window,
+    sample_cost,
+    sample_cost_3d,
+    stencil_cells,
+)
 from planner.utility import (
     Utility,
     cost_to_go_2d,
@@ -83,10 +89,20 @@ class CycleContext:
     """Shared per-cycle results, keyed by what they are (e.g. ``("utility", "2d", factor)``:
     tuples, which hash faster than formatted strings)."""
     timings_ms: dict = field(default_factory=dict)
-    state_cells: np.ndarray | None = None
-    """(ny, nx) bool: every cell an interpolated lookup at a candidate's projected state or at
-    the robot's pose reads (``planner.interpolation.stencil_cells``), or None (unknown: the
-    utilities are solved over the whole map before they are returned)."""
+    state_offsets: tuple[np.ndarray, np.ndarray] | None = None
+    """(dx, dy) metres from the map centre of every candidate's projected states (any shape),
+    or None: unknown, and the utilities are solved over the whole map before they are
+    returned (:attr:`state_cells`)."""
+
+    @property
+    def state_cells(self) -> np.ndarray | None:
+        """(ny, nx) bool: every cell an interpolated lookup at a candidate's projected state or
+        at the robot's pose reads (``planner.interpolation.stencil_cells``), or None (states
+        unknown, or no compiled solver to stop early). Worked out when a utility first asks:
+        DWA has none and never pays for it."""
+        if self.state_offsets is None or _kernels(None) is None:
+            return None
+        return self.cached("state_cells", lambda: stencil_cells(self.lmap, *self.state_offsets))
 
     def cached(self, key, compute: Callable[[], object], *, stage: str | None = None):
         """``cache[key]``, computing it once; time it under ``stage`` if given."""

@@ -179,7 +179,7 @@ def test_a_cycle_decides_the_same_as_with_the_utility_solved_in_full(evaluator, 
         assert ctx.lookup_cells is not None
         early = planner._decide(get_evaluator(evaluator), evaluator, ctx, batch)
         stopped += not early.utility._unfinished.finished if early.utility._unfinished else 0
-        ctx.state_cells = None  # unknown states: the utility is solved in full first
+        ctx.state_offsets = None  # unknown states: the utility is solved in full first
         ctx.cache.clear()
         full = planner._decide(get_evaluator(evaluator), evaluator, ctx, batch)
         assert full.utility.final_cells is None
