@@ -274,7 +274,9 @@ class LocalPlanner:
             else:
                 robot_cost = float(sample_cost(grid, ctx.lmap, np.zeros(1), np.zeros(1))[0])
 
-        chosen, n_tied = choose(scores, batch, _aim_rad(path, pose, goal))
+        chosen, n_tied = choose(scores, batch, None)
+        if n_tied > 1:  # the aim breaks ties only: worked out only for them
+            chosen, n_tied = choose(scores, batch, _aim_rad(path, pose, goal))
         notes = []
         if utility is not None and utility.goal.moved_m > 0:
             notes.append(f"goal moved {utility.goal.moved_m:.2f} m out of the thickened walls")
