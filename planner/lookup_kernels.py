@@ -211,23 +211,33 @@ def stencil_cells(dx, dy, half_size_m: float, cell_m: float, n: int) -> np.ndarr
 @numba.njit(cache=True)
 def _polyline_kernel(px, py, path, out):
     m = path.shape[0] - 1
+    # Each segment's start, direction and squared length once, not once per point (the same
+    # operations, so the same bits).
+    ax = np.empty(m)
+    ay = np.empty(m)
+    abx = np.empty(m)
+    aby = np.empty(m)
+    ab2 = np.empty(m)
+    for j in range(m):
+        ax[j] = path[j, 0]
+        ay[j] = path[j, 1]
+        abx[j] = path[j + 1, 0] - ax[j]
+        aby[j] = path[j + 1, 1] - ay[j]
+        ab2[j] = max(abx[j] * abx[j] + aby[j] * aby[j], 1e-12)
     for i in range(px.size):
+        # The smallest squared distance, and its square root at the end: the square root is
+        # correctly rounded and monotone, so that is the smallest of the distances exactly.
         best = np.inf
         for j in range(m):
-            ax = path[j, 0]
-            ay = path[j, 1]
-            abx = path[j + 1, 0] - ax
-            aby = path[j + 1, 1] - ay
-            ab2 = max(abx * abx + aby * aby, 1e-12)
-            apx = px[i] - ax
-            apy = py[i] - ay
-            t = min(max((apx * abx + apy * aby) / ab2, 0.0), 1.0)
-            ex = apx - t * abx
-            ey = apy - t * aby
-            d = np.sqrt(ex * ex + ey * ey)
-            if d < best:
-                best = d
-        out[i] = best
+            apx = px[i] - ax[j]
+            apy = py[i] - ay[j]
+            t = min(max((apx * abx[j] + apy * aby[j]) / ab2[j], 0.0), 1.0)
+            ex = apx - t * abx[j]
+            ey = apy - t * aby[j]
+            d2 = ex * ex + ey * ey
+            if d2 < best:
+                best = d2
+        out[i] = np.sqrt(best)
 
 
 def distance_to_polyline(px, py, path: np.ndarray) -> np.ndarray:
