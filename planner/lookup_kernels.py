@@ -179,14 +179,24 @@ def _stencil_cells_kernel(dx, dy, half_size_m, cell_m, out):
     # (consecutive states of an arc share their centres).
     w = n + 2
     centre = np.zeros((w, w), dtype=np.bool_)
+    # The centres first, in a loop of arithmetic alone (it runs as vector instructions), then
+    # marked; the robot's own position (0, 0) last.
+    p = dx.size
+    cys = np.empty(p + 1, dtype=np.int64)
+    cxs = np.empty(p + 1, dtype=np.int64)
+    for i in range(p):
+        fx = (dx[i] + half_size_m) / cell_m - 0.5
+        fy = (dy[i] + half_size_m) / cell_m - 0.5
+        cys[i] = int(min(max(math.floor(fy + 0.5), -1.0), float(n))) + 1
+        cxs[i] = int(min(max(math.floor(fx + 0.5), -1.0), float(n))) + 1
+    fx = (0.0 + half_size_m) / cell_m - 0.5
+    fy = (0.0 + half_size_m) / cell_m - 0.5
+    cys[p] = int(min(max(math.floor(fy + 0.5), -1.0), float(n))) + 1
+    cxs[p] = int(min(max(math.floor(fx + 0.5), -1.0), float(n))) + 1
     y0, y1, x0, x1 = w, -1, w, -1
-    for i in range(dx.size + 1):
-        x = dx[i] if i < dx.size else 0.0  # and the robot's own position
-        y = dy[i] if i < dx.size else 0.0
-        fx = (x + half_size_m) / cell_m - 0.5
-        fy = (y + half_size_m) / cell_m - 0.5
-        cy = int(min(max(math.floor(fy + 0.5), -1.0), float(n))) + 1
-        cx = int(min(max(math.floor(fx + 0.5), -1.0), float(n))) + 1
+    for i in range(p + 1):
+        cy = cys[i]
+        cx = cxs[i]
         centre[cy, cx] = True
         y0, y1, x0, x1 = min(y0, cy), max(y1, cy), min(x0, cx), max(x1, cx)
     for iy in range(max(y0 - 1, 1), min(y1 + 2, n + 1)):
