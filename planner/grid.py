@@ -59,13 +59,13 @@ class GridSpec:
 
     @classmethod
     def centred(cls, centre_xy_m, *, size_m: float = 10.0, cell_m: float = 0.1) -> GridSpec:
-        if not (np.isfinite(size_m) and np.isfinite(cell_m) and size_m > 0 and cell_m > 0):
+        if not (math.isfinite(size_m) and math.isfinite(cell_m) and size_m > 0 and cell_m > 0):
             raise ValueError(f"map size and cell must be positive, got {size_m=} {cell_m=}")
         n = round(size_m / cell_m)
         if n < 3:
             raise ValueError(f"map of {size_m} m at {cell_m} m cells has fewer than 3 cells a side")
         cx, cy = float(centre_xy_m[0]), float(centre_xy_m[1])
-        if not (np.isfinite(cx) and np.isfinite(cy)):
+        if not (math.isfinite(cx) and math.isfinite(cy)):
             raise ValueError(f"map centre must be finite, got {centre_xy_m!r}")
         return cls((cx, cy), float(cell_m), int(n))
 
