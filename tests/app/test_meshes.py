@@ -5,12 +5,14 @@ import pytest
 import trimesh
 
 from workbench.app.meshes import (
+    CIRCLE_SECTIONS,
     ROBOT_BODY_HEIGHT_M,
     WALL_HEIGHT_M,
     WALL_THICKNESS_M,
     load_robot_mesh,
     obstacle_mesh,
     robot_body,
+    seen_from_above,
 )
 from workbench.app.robot_mesh import with_robot_mesh
 from workbench.scenes import SceneError, load_scene, parse_scene, save_scene
@@ -47,8 +49,9 @@ def test_boxes_circles_and_walls_have_their_volumes():
     box = solid(obstacle_mesh(Box((1.0, 2.0), (0.6, 0.4), 0.3)))
     assert box.volume == pytest.approx(0.6 * 0.4 * WALL_HEIGHT_M)
     circle = solid(obstacle_mesh(Circle((0.0, 0.0), 0.5)))
-    # A regular 24-gon inscribed in the circle: (n / 2) r^2 sin(2 pi / n).
-    assert circle.volume == pytest.approx(12 * 0.25 * np.sin(2 * np.pi / 24) * WALL_HEIGHT_M)
+    # A regular n-gon inscribed in the circle: (n / 2) r^2 sin(2 pi / n).
+    n = CIRCLE_SECTIONS
+    assert circle.volume == pytest.approx(n / 2 * 0.25 * np.sin(2 * np.pi / n) * WALL_HEIGHT_M)
     walls = solid(obstacle_mesh(Polyline(((0, 0), (2, 0), (2, 3)))))
     assert walls.volume == pytest.approx(
         (2 + 3) * WALL_THICKNESS_M * WALL_HEIGHT_M, rel=0.01
@@ -113,3 +116,25 @@ def test_the_workbench_draws_the_users_robot(tmp_path):
         assert len(plain.layers.robot.vertices) == len(robot_body(0.25)[0])
     finally:
         plain.stop()
+
+
+@pytest.mark.parametrize(
+    "obstacle",
+    [
+        Box((1.0, 2.0), (0.6, 0.4), 0.3),
+        Circle((0.0, 0.0), 0.5),
+        Polyline(((0, 0), (2, 0), (2, 3))),
+        Polygon(((0, 0), (2, 0), (2, 2), (1, 0.5), (0, 2))),
+    ],
+)
+def test_drawn_obstacles_lose_only_their_floor(obstacle):
+    """What the view draws: every face of the solid but the ones on the ground facing down, and
+    the top still covers the footprint (seen from above, nothing is missing)."""
+    full = solid(obstacle_mesh(obstacle))
+    drawn = solid(seen_from_above(obstacle_mesh(obstacle)))
+    down = (full.face_normals[:, 2] < -0.99) & (full.triangles_center[:, 2] < 1e-6)
+    assert down.any()
+    assert len(drawn.faces) == len(full.faces) - down.sum()
+    assert not ((drawn.face_normals[:, 2] < -0.99) & (drawn.triangles_center[:, 2] < 1e-6)).any()
+    up = drawn.face_normals[:, 2] > 0.99
+    assert drawn.area_faces[up].sum() == pytest.approx(full.area_faces[down].sum(), rel=1e-5)

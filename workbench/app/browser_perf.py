@@ -17,9 +17,10 @@ While playing for ``PLAYING_S`` the page's robot node is also read on every anim
 in and draws a new state), **age of the pose shown** how long before it was shown the simulation
 computed it (the page's and the server's clocks compared directly, on one machine).
 
-Pixels are read in the page on every animation frame: the WebGL canvas (viser draws with
-``preserveDrawingBuffer``) copied into a small 2-D canvas, compared with the frame before;
-timestamps are the page's own ``performance.now()``, as are the events'. Median and p90 over
+Pixels are read in the page on every animation frame in which the page drew a new frame (a
+frame not drawn cannot change them; between frames the probe costs nothing): the WebGL canvas
+(viser draws with ``preserveDrawingBuffer``) copied into a small 2-D canvas, compared with the
+frame before; timestamps are the page's own ``performance.now()``, as are the events'. Median and p90 over
 ``samples`` repetitions each, milliseconds.
 """
 
@@ -79,13 +80,22 @@ _PROBE_JS = """
     ctx.drawImage(gl, (x - r.left) * s, (y - r.top) * s, w * s, h * s, 0, 0, w, h);
     return ctx.getImageData(0, 0, w, h).data;
   };
+  // A frame the page did not draw cannot have changed pixels: read only after a new one
+  // (three.js counts the frames it draws), so the probe costs nothing between frames.
+  const info = window.__viserTestpoints && window.__viserTestpoints.rendererInfo;
+  let drawn = -1;
+  probe.reads = 0;
   probe.setRects = (rs) => {
-    probe.rects = rs; probe.last = {};
+    probe.rects = rs; probe.last = {}; drawn = -1;  // the next animation frame reads
     for (const n in rs) probe.changes[n] = probe.changes[n] ?? [];
   };
   probe.setRects(rects);
   const loop = (t) => {
     if (!probe.running) return;
+    const frame = info ? info.render.frame : NaN;
+    if (frame === drawn) { requestAnimationFrame(loop); return; }
+    drawn = frame;
+    probe.reads++;
     for (const n in probe.rects) {
       const d = grab(...probe.rects[n]);
       const b = probe.last[n];

@@ -12,6 +12,16 @@ pointer's release, while the server re-plans and then confirms the position.
 :data:`TOAST_ONCE_JS` keeps viser's "Software WebGL rendering detected" notice to the first page
 load of a browser: the page remembers (``localStorage``) that it has shown it and closes it on
 every later load. Scripts go only to the live page's connection, never into an HTML export.
+
+:data:`ONE_FRAME_PER_CHANGE_JS`: with software WebGL a frame takes 100-300 ms and the page's
+thread waits for it, so every frame that shows nothing new holds up the next message and the next
+click. viser's page (1.1) draws on demand, but (a) every request for a frame keeps drawing for a
+further 250 ms, for changes that finish later, and (b) it applies the messages that arrived at the
+start of the next frame, where the new poses are drawn at once but the new geometry (candidates,
+trail, cells: React props) only in the frame after. The script makes a request draw one frame
+(what finishes later, a texture or a React update, asks for its own; viser's once-a-second frame
+catches anything else) and applies each batch of messages as it arrives, between frames, as
+viser itself does for a hidden tab: the next frame then shows all of it.
 """
 
 from __future__ import annotations
@@ -25,9 +35,10 @@ from viser._messages import RunJavascriptMessage
 __all__ = [
     "DRAG_PREVIEW_JS",
     "NOTICE_TITLE",
+    "ONE_FRAME_PER_CHANGE_JS",
     "TOAST_ONCE_JS",
+    "page_setup",
     "run_js",
-    "software_webgl_toast_once",
     "start_drag_preview",
 ]
 
@@ -62,6 +73,40 @@ TOAST_ONCE_JS = """
 })();
 """.replace("TITLE", repr(NOTICE_TITLE)).replace("WAIT_MS", str(NOTICE_WAIT_MS))
 """Shows the software-WebGL notice on a browser's first load only (closes it on later loads)."""
+
+
+ONE_FRAME_PER_CHANGE_JS = """
+(() => {
+  const m = window.__viserMutable;
+  const root = m && m.scene && m.scene.__r3f && m.scene.__r3f.root;
+  const state = root && typeof root.getState === 'function' && root.getState();
+  const queue = m && m.messageQueue;
+  if (!state || typeof state.invalidate !== 'function' || !Array.isArray(queue)) return;
+  if (window.__lapOneFramePerChange) return;  // once per page
+  const invalidate = state.invalidate;
+  m.requestRender = () => invalidate();  // one frame, not a 250 ms run of them
+  // Apply what arrived as a task of its own, after the batches already waiting for the page's
+  // thread (a burst after a long frame is applied once), and before the next frame.
+  const push = queue.push;
+  const channel = new MessageChannel();
+  let pending = false;
+  channel.port1.onmessage = () => {
+    pending = false;
+    if (m.getRenderRequestState === 'ready' && m.drainMessageQueue) m.drainMessageQueue();
+    m.requestRender();
+  };
+  queue.push = function (...items) {
+    const n = push.apply(this, items);
+    if (!pending) {
+      pending = true;
+      channel.port2.postMessage(0);
+    }
+    return n;
+  };
+  window.__lapOneFramePerChange = true;  // what a test can see
+})();
+"""
+"""One frame per change, with all of the change in it (module docstring)."""
 
 
 DRAG_PREVIEW_JS = """
@@ -117,11 +162,12 @@ def run_js(client, source: str) -> bool:
     return True
 
 
-def software_webgl_toast_once(client) -> None:
-    """Keep viser's software-WebGL notice to ``client``'s browser's first load (a connect hook).
+def page_setup(client) -> None:
+    """A connect hook: the software-WebGL notice on ``client``'s browser's first load only
+    (:data:`TOAST_ONCE_JS`), one frame per change (:data:`ONE_FRAME_PER_CHANGE_JS`).
 
-    The script goes with the page's first camera report: one sent with the connection itself
-    arrives before the page handles scripts, and is lost.
+    The scripts go with the page's first camera report: one sent with the connection itself
+    arrives before the page handles scripts (and before its 3-D view exists), and is lost.
     """
     sent = threading.Event()
 
@@ -129,6 +175,7 @@ def software_webgl_toast_once(client) -> None:
         if not sent.is_set():
             sent.set()
             run_js(client, TOAST_ONCE_JS)
+            run_js(client, ONE_FRAME_PER_CHANGE_JS)
 
     client.camera.on_update(first_camera)
 

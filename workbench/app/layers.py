@@ -43,6 +43,7 @@ from workbench.app.meshes import (
     obstacle_mesh,
     prism,
     robot_body,
+    seen_from_above,
 )
 from workbench.app.session import LAYER_DEFAULTS, Frame, Session, obstacle_reference
 
@@ -63,7 +64,7 @@ ENDPOINT_M = 0.015
 """Diameter of the dot at the end of each arc, metres."""
 TURN_GAP_M = 0.12
 """A turn-in-place arrow runs this far outside the robot's radius, metres."""
-TURN_POINTS = 12
+TURN_POINTS = 8
 """Points per turn-in-place arrow."""
 ARROW_HEAD_M = 0.07
 """Length of an arrow head's barbs, metres."""
@@ -93,12 +94,21 @@ OBSTACLE_KNOWN = (110, 110, 125)
 OBSTACLE_UNKNOWN = (200, 90, 90)
 PEOPLE = (250, 120, 40)
 EMPTY_SEGMENTS = np.zeros((0, 2, 3), dtype=np.float32)
-ARC_SEGMENTS = 5
+ARC_SEGMENTS = 4
 """Segments per drawn candidate arc (its projected states are thinned to this many)."""
 GROUND_CELL_M = 1.0
 """Spacing of the ground grid's lines, metres."""
 GROUND_GREY = (205, 205, 205)
 """Colour of the ground grid's lines."""
+GROUND_MARGIN_M = 2.0
+"""The ground grid reaches this far beyond the world's bounds, metres."""
+LINE_PX = {"route": 3.0, "trail": 2.5, "heading": 3.0, "overlay": 2.5}
+"""Widths of the route, the trail, the robot's heading tick and kept runs, screen pixels. In
+screen units a line is drawn once; in world units viser draws it twice (a core and a blended
+antialiasing fringe), and a software renderer pays for every segment drawn."""
+TRAIL_STEP_M = 0.05
+"""The trail keeps a point once the robot moved this far from the last kept one, metres: a
+robot standing or turning adds segments of no length that cost as much to draw as long ones."""
 
 
 def evaluator_colour(name: str) -> tuple[int, int, int]:
@@ -126,13 +136,14 @@ def polyline_segments(xy: np.ndarray, z: float) -> np.ndarray:
     return np.concatenate([seg, np.full((*seg.shape[:2], 1), z)], axis=2).astype(np.float32)
 
 
-def ground_lines(cx: float, cy: float, size_m: float, cell_m: float = GROUND_CELL_M) -> np.ndarray:
-    """(S, 2, 3) segments of a ground grid at least ``size_m`` square round (cx, cy), its lines on
-    whole multiples of ``cell_m``. Thin lines, not viser's grid: its plane runs a shader over
-    every pixel it covers, a sixth of a frame in a software-rendered browser."""
-    half = size_m / 2
-    xs = cell_m * np.arange(np.floor((cx - half) / cell_m), np.ceil((cx + half) / cell_m) + 1)
-    ys = cell_m * np.arange(np.floor((cy - half) / cell_m), np.ceil((cy + half) / cell_m) + 1)
+def ground_lines(bounds, cell_m: float = GROUND_CELL_M) -> np.ndarray:
+    """(S, 2, 3) segments of a ground grid covering ``bounds`` (x_min, y_min, x_max, y_max,
+    metres), its lines on whole multiples of ``cell_m``. Thin lines, not viser's grid: its plane
+    runs a shader over every pixel it covers, a sixth of a frame in a software-rendered browser;
+    and only over the world (plus :data:`GROUND_MARGIN_M`), not the whole view."""
+    x0, y0, x1, y1 = bounds
+    xs = cell_m * np.arange(np.floor(x0 / cell_m), np.ceil(x1 / cell_m) + 1)
+    ys = cell_m * np.arange(np.floor(y0 / cell_m), np.ceil(y1 / cell_m) + 1)
     seg = np.zeros((len(xs) + len(ys), 2, 3), np.float32)
     seg[: len(xs), :, 0] = xs[:, None]
     seg[: len(xs), 0, 1], seg[: len(xs), 1, 1] = ys[0], ys[-1]
@@ -140,6 +151,20 @@ def ground_lines(cx: float, cy: float, size_m: float, cell_m: float = GROUND_CEL
     seg[len(xs) :, 0, 0], seg[len(xs) :, 1, 0] = xs[0], xs[-1]
     seg[:, :, 2] = Z_GROUND
     return seg
+
+
+def spaced_points(xy: np.ndarray, step_m: float) -> np.ndarray:
+    """Indices of a (K, 2) polyline's points, about ``step_m`` apart along it: the first point
+    of each ``step_m`` of distance driven, and always the first and the last (the pose now). A
+    stretch with no distance (standing, turning on the spot) keeps no point; a corner moves by
+    less than ``step_m``."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if len(xy) <= 2:
+        return np.arange(len(xy))
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    bucket = np.floor(along / step_m)
+    first = np.flatnonzero(np.diff(bucket, prepend=-1.0) > 0)
+    return np.union1d(first, [len(xy) - 1])
 
 
 def arc_states(t: int) -> np.ndarray:
@@ -410,7 +435,7 @@ class Layers:
         s.configure_environment_map(None)
         self.grid: viser.LineSegmentsHandle = s.add_line_segments(
             "/ground",
-            ground_lines(0.0, 0.0, 40.0),
+            ground_lines((-20.0, -20.0, 20.0, 20.0)),
             GROUND_GREY,
             thickness=1.0,
             thickness_units="screen",
@@ -471,14 +496,10 @@ class Layers:
         self.compass_label: viser.LabelHandle = s.add_label(
             "/compass_label", "", position=(0, 0, Z_PLAN), visible=False
         )
-        self.route: viser.LineSegmentsHandle = s.add_line_segments(
-            "/route", EMPTY_SEGMENTS, ROUTE, thickness=0.04
-        )
-        self.trail: viser.LineSegmentsHandle = s.add_line_segments(
-            "/trail", EMPTY_SEGMENTS, (0, 0, 0), thickness=0.03
-        )
+        self.route = screen_lines("/route", ROUTE, LINE_PX["route"])
+        self.trail = screen_lines("/trail", (0, 0, 0), LINE_PX["trail"])
         self.subgoal: viser.IcosphereHandle = s.add_icosphere(
-            "/subgoal", radius=0.12, color=SUBGOAL, position=(0, 0, 0.12)
+            "/subgoal", radius=0.12, color=SUBGOAL, position=(0, 0, 0.12), subdivisions=1
         )
         self.stall_label: viser.LabelHandle = s.add_label(
             "/stall", "", position=(0, 0, 0.6), visible=False, font_screen_scale=1.3
@@ -522,7 +543,8 @@ class Layers:
                     client.camera.up_direction = (0.0, 0.0, 1.0)
                     client.camera.position = position
                     client.camera.look_at = look_at
-        self.grid.points = ground_lines((x0 + x1) / 2, cy, span + 10)
+        m = GROUND_MARGIN_M
+        self.grid.points = ground_lines((x0 - m, y0 - m, x1 + m, y1 + m))
 
     def _apply_camera(self, frame: Frame) -> None:
         """Frame the world when the session asks (scene change, "Frame all"), follow the robot
@@ -780,6 +802,8 @@ class Layers:
         self._obstacle_handles = []
         for i, obstacle in enumerate(obstacles):
             mesh = obstacle_mesh(obstacle)
+            if mesh is not None:
+                mesh = seen_from_above(mesh)
             if mesh is None:  # an occupancy grid: an image on the ground, not draggable
                 ny, nx = obstacle.occupied.shape
                 ref = obstacle_reference(obstacle)
@@ -924,7 +948,8 @@ class Layers:
                 "/robot/heading",
                 np.array([[[0, 0, Z_PLAN - 0.02], [radius_m, 0, Z_PLAN - 0.02]]], np.float32),
                 (255, 255, 255),
-                thickness=0.03,
+                thickness=LINE_PX["heading"],
+                thickness_units="screen",
             )
             self._robot_key = key
         x, y, th = pose
@@ -960,8 +985,9 @@ class Layers:
         if not self.visible["trail"] or len(frame.trail_xy) < 2:
             self.trail.points = EMPTY_SEGMENTS
             return
-        seg = polyline_segments(frame.trail_xy, 0.015)
-        colours = speed_colours(frame.trail_speed[1:], frame.model.v_max_mps)
+        keep = spaced_points(frame.trail_xy, TRAIL_STEP_M)
+        seg = polyline_segments(frame.trail_xy[keep], 0.015)
+        colours = speed_colours(frame.trail_speed[keep][1:], frame.model.v_max_mps)
         self.trail.points = seg
         self.trail.colors = np.repeat(colours[:, None, :], 2, axis=1)
 
@@ -977,7 +1003,11 @@ class Layers:
         for k, run in enumerate(frame.overlays):
             colour = evaluator_colour(run.evaluator)
             line = self.scene.add_line_segments(
-                f"/overlays/{k}", polyline_segments(run.xy, 0.012), colour, thickness=0.025
+                f"/overlays/{k}",
+                polyline_segments(run.xy, 0.012),
+                colour,
+                thickness=LINE_PX["overlay"],
+                thickness_units="screen",
             )
             end = run.xy[-1]
             label = self.scene.add_label(

@@ -23,8 +23,9 @@ from workbench.sim.world import Box, Circle, OccupancyGrid, Polygon, Polyline, S
 
 WALL_HEIGHT_M = 0.35
 WALL_THICKNESS_M = 0.06
-CIRCLE_SECTIONS = 24
-"""Facets around a round obstacle."""
+CIRCLE_SECTIONS = 16
+"""Facets around a round obstacle (from above, at the workbench's zooms, 16 look round; each
+facet is triangles a software renderer draws every frame)."""
 ROBOT_BODY_HEIGHT_M = 0.25
 """Height of the drawn robot body (the planner only knows its radius)."""
 WHEEL_RADIUS_FRACTION = 0.35
@@ -98,6 +99,17 @@ def obstacle_mesh(obstacle) -> Mesh | None:
     if isinstance(obstacle, OccupancyGrid):
         return None
     raise ValueError(f"no mesh for obstacle type {type(obstacle).__name__}")
+
+
+def seen_from_above(mesh: Mesh) -> Mesh:
+    """``mesh`` without its faces on the ground that face down (an obstacle's floor): the
+    camera looks down on the world and never sees them, and a software renderer still pays for
+    each. The vertices stay as they are; only faces go."""
+    vertices, faces = mesh
+    tri = vertices[faces]  # (F, 3, 3)
+    normal_z = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])[:, 2]
+    on_ground = np.all(np.abs(tri[:, :, 2]) < 1e-6, axis=1)
+    return vertices, np.ascontiguousarray(faces[~(on_ground & (normal_z < 0))])
 
 
 def robot_body(radius_m: float) -> Mesh:

@@ -20,7 +20,7 @@ from collections import deque
 from pathlib import Path
 
 from workbench.app.access import GuardedViserServer, serving_policy, url_with_token
-from workbench.app.client_js import software_webgl_toast_once
+from workbench.app.client_js import page_setup
 from workbench.app.feedback import Feedback
 from workbench.app.layers import MAX_GROUND_M, Layers, ground_point
 from workbench.app.outdir import DEFAULT_OUT, OutputFolder
@@ -100,7 +100,7 @@ class Workbench:
         self._obstacle_dragged = self.layers.obstacle_dragged
         self._goal_dragged = self.layers.goal_dragged
         self.session.on_change(self.redraw)
-        self.server.on_client_connect(software_webgl_toast_once)
+        self.server.on_client_connect(page_setup)
         self.redraw()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name="workbench-loop", daemon=True)
@@ -133,12 +133,16 @@ class Workbench:
         return func(*args, **kwargs)
 
     def redraw(self) -> float:
-        """Push every layer and the panel for the current state; returns the milliseconds."""
+        """Push every layer and the panel for the current state; returns the milliseconds.
+
+        One batch (viser's ``atomic``): a page applies all of a state's changes in the same
+        frame, so a new state costs it one frame, not one per part that happened to arrive."""
         with self._draw_lock:
             t0 = time.perf_counter()
             frame = self.session.frame()
-            self.layers.draw(frame)
-            self.panels.sync(frame, self.layers.legend)
+            with self.server.atomic():
+                self.layers.draw(frame)
+                self.panels.sync(frame, self.layers.legend)
             self._drawn_revision = self.session.revision
             ms = 1e3 * (time.perf_counter() - t0)
             self.draw_ms.append(ms)
