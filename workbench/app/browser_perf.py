@@ -33,7 +33,15 @@ import time
 
 import numpy as np
 
-__all__ = ["ARGS", "CHROMIUM", "browser_benchmark", "format_browser", "screen_position"]
+__all__ = [
+    "ARGS",
+    "CHROMIUM",
+    "PROBE_JS",
+    "browser_benchmark",
+    "format_browser",
+    "screen_position",
+    "square_around",
+]
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 ARGS = [
@@ -63,7 +71,7 @@ PLAYING_S = 5.0
 WAIT_S = 20.0
 """Longest wait for one effect before the sample counts as missed, seconds."""
 
-_PROBE_JS = """
+PROBE_JS = """
 (args) => {
   const [rects, colourStep, changedPx] = args;
   const m = window.__viserMutable;
@@ -115,7 +123,7 @@ _PROBE_JS = """
 """
 
 
-def _square(xy, side: int = REGION_PX) -> list[int]:
+def square_around(xy, side: int = REGION_PX) -> list[int]:
     return [int(xy[0] - side / 2), int(xy[1] - side / 2), side, side]
 
 
@@ -189,13 +197,14 @@ def _wait_change(page, name: str, t0: float) -> float | None:
 def _drag_samples(page, wb, samples: int) -> tuple[list[float], list[float]]:
     """Goal drags while paused: ms to the goal moving on screen and to the new plan."""
     follow, plan = [], []
-    robot = _square(screen_position(page, "/robot"))
+    robot = square_around(screen_position(page, "/robot"))
     for k in range(samples):
         gx, gy = screen_position(page, "/goals/0")
         sign = 1 if k % 2 == 0 else -1
         tx, ty = gx + sign * DRAG_JUMP_PX[0], gy + sign * DRAG_JUMP_PX[1]
         page.evaluate(
-            "(r) => window.__lapProbe.setRects(r)", {"robot": robot, "goal": _square((tx, ty))}
+            "(r) => window.__lapProbe.setRects(r)",
+            {"robot": robot, "goal": square_around((tx, ty))},
         )
         page.mouse.move(gx, gy)
         page.mouse.down()
@@ -221,7 +230,7 @@ def _click_samples(page, wb, samples: int) -> tuple[list[float], list[float]]:
     play = _centre(page.get_by_role("button", name="Play", exact=True))
     pause = _centre(page.get_by_role("button", name="Pause", exact=True))
     for _ in range(samples):
-        robot = _square(screen_position(page, "/robot"), 2 * REGION_PX)
+        robot = square_around(screen_position(page, "/robot"), 2 * REGION_PX)
         page.evaluate("(r) => window.__lapProbe.setRects(r)", {"robot": robot})
         _settle(page, "robot")
         n_clicks = page.evaluate("() => window.__lapProbe.clicks.length")
@@ -316,7 +325,7 @@ def browser_benchmark(scene: str | None = None, *, samples: int = 8) -> dict:
             try:
                 page = open_workbench_page(browser, wb.url)
                 time.sleep(2.0)  # the first frames: textures, fonts
-                page.evaluate(_PROBE_JS, [{}, COLOUR_STEP, CHANGED_PX])
+                page.evaluate(PROBE_JS, [{}, COLOUR_STEP, CHANGED_PX])
                 follow, plan = _drag_samples(page, wb, samples)
                 wb.edit(wb.session.reset)
                 play, pause = _click_samples(page, wb, samples)

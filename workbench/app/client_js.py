@@ -84,25 +84,30 @@ ONE_FRAME_PER_CHANGE_JS = """
   if (!state || typeof state.invalidate !== 'function' || !Array.isArray(queue)) return;
   if (window.__lapOneFramePerChange) return;  // once per page
   const invalidate = state.invalidate;
-  m.requestRender = () => invalidate();  // one frame, not a 250 ms run of them
-  // Apply what arrived as a task of its own, after the batches already waiting for the page's
-  // thread (a burst after a long frame is applied once), and before the next frame.
+  // What arrives waits here, out of the frame's reach, for a task of its own: after the batches
+  // already waiting for the page's thread (a burst after a long frame is applied at once), it
+  // applies them; a task after that (behind React's own, which commits the new geometry) asks
+  // for the frame, which then draws the new poses and the new geometry together.
   const push = queue.push;
-  const channel = new MessageChannel();
-  let pending = false;
-  channel.port1.onmessage = () => {
-    pending = false;
+  const held = [];
+  const apply = new MessageChannel();
+  const draw = new MessageChannel();
+  let applying = false, drawing = false;
+  apply.port1.onmessage = () => {
+    applying = false;
+    push.apply(queue, held.splice(0));
     if (m.getRenderRequestState === 'ready' && m.drainMessageQueue) m.drainMessageQueue();
-    m.requestRender();
+    drawing = true;
+    draw.port2.postMessage(0);
   };
+  draw.port1.onmessage = () => { drawing = false; invalidate(); };
   queue.push = function (...items) {
-    const n = push.apply(this, items);
-    if (!pending) {
-      pending = true;
-      channel.port2.postMessage(0);
-    }
-    return n;
+    for (const item of items) held.push(item);
+    if (!applying) { applying = true; apply.port2.postMessage(0); }
+    return queue.length + held.length;
   };
+  // One frame per request, not a 250 ms run of them; none while a batch is on its way in.
+  m.requestRender = () => { if (!applying && !drawing) invalidate(); };
   window.__lapOneFramePerChange = true;  // what a test can see
 })();
 """
