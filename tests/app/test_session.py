@@ -116,3 +116,36 @@ def test_reset_goes_back_to_the_start_keeping_edits(session):
     assert f.t_s == 0.0
     assert f.goals[0] == pytest.approx((7.0, 1.0))
     assert f.pose == pytest.approx(load_scene("u_trap").start)
+
+
+def test_no_step_follows_a_pause_however_the_threads_interleave(session):
+    """The live loop steps through ``play_step``: whenever a Pause lands (from another thread,
+    at a random moment of the loop's work), the simulated time it leaves is the time the
+    paused workbench keeps."""
+    import threading
+    import time
+
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        session.set_playing(True)
+        stop = threading.Event()
+
+        def loop(stop=stop) -> None:
+            while not stop.is_set():
+                session.play_step()
+
+        worker = threading.Thread(target=loop)
+        worker.start()
+        time.sleep(float(rng.uniform(0.02, 0.2)))
+        session.set_playing(False)
+        t_paused = session.sim.t_s
+        time.sleep(0.1)  # the loop keeps calling play_step
+        stop.set()
+        worker.join()
+        assert session.sim.t_s == t_paused
+    assert session.play_step() is False
+    session.reset()  # the loop may have driven the episode to its end
+    session.set_playing(True)
+    t0 = session.sim.t_s
+    assert session.play_step() is True
+    assert session.sim.t_s == pytest.approx(t0 + session.model.control_period_s)

@@ -181,7 +181,7 @@ class Workbench:
                 speed = s.speed if math.isfinite(s.speed) else 1.0
                 period = s.model.control_period_s / min(max(speed, SPEED_RANGE[0]), SPEED_RANGE[1])
                 try:
-                    s.step()  # its listener redraws
+                    s.play_step()  # its listener redraws; none once Pause has landed
                 except Exception as exc:  # keep serving, stop the robot
                     s.stop_robot(f"{type(exc).__name__}: {exc}")
                     self.feedback.notify(

@@ -283,6 +283,16 @@ class Session:
     # Running
     # ------------------------------------------------------------------------------------
     @_change
+    def play_step(self) -> bool:
+        """One control period if playing, decided under the lock (the live loop's step): a Pause
+        that lands while the loop is about to step wins, and no step follows it. Returns whether
+        it stepped."""
+        if not self.playing:
+            return False
+        self.step()
+        return True
+
+    @_change
     def step(self) -> None:
         """One control period of the simulation (no-op when the episode has ended)."""
         if self.sim.done:
