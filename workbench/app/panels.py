@@ -70,7 +70,10 @@ CAMERA_LABELS = dict(
 FILE_STEMS = {"save_path": ("-edited", ".toml"), "html_path": ("-run", ".html")}
 """The save and export boxes' default names: the scene's name + stem + suffix."""
 VSPACE_PERIOD_S = 0.5
-"""While playing, the velocity-space plot (a few tens of kB) is re-sent at most this often."""
+"""While playing, the panel's heavy parts -- the velocity-space plot (a few tens of kB), the
+time plots (their whole history), the candidate's and the ranking's tables -- are re-sent at most
+this often, seconds (paused or on an edit, at once). Each one the page takes in is work on the
+thread that also draws the 3-D view; the status and the stall banner follow every step."""
 
 
 class Recorder(Protocol):
@@ -418,13 +421,14 @@ class Panels:
         if frame.error:
             self.status.content += f"\n\n**Stopped after an error:** {frame.error}"
         now = time.perf_counter()
-        if not frame.playing or now - self._vspace_sent >= VSPACE_PERIOD_S:
+        heavy = not frame.playing or now - self._vspace_sent >= VSPACE_PERIOD_S
+        if heavy:
             self._vspace_sent = now
             self.vspace.content = velocity_space_svg(
                 d, frame.model, inspect_index=frame.inspect_index
             )
         h = frame.history
-        if h["t_s"].size:
+        if h["t_s"].size and heavy:
             self.plot_vw.data = (h["t_s"], h["v_mps"], h["w_radps"])
             self.plot_clear.data = (h["t_s"], h["clearance_m"])
             self.plot_ms.data = (h["t_s"], h["cycle_ms"])
@@ -433,8 +437,9 @@ class Panels:
             n = d.candidates.n
             if self.inspect_slider.max != n - 1:
                 self.inspect_slider.max = n - 1
-            self.inspect_md.content = candidate_markdown(d, frame.inspect_index, frame.config)
-            self.ranking_md.content = ranking_markdown(d)
+            if heavy:
+                self.inspect_md.content = candidate_markdown(d, frame.inspect_index, frame.config)
+                self.ranking_md.content = ranking_markdown(d)
         else:
             self.inspect_md.content = "No decision (the course is finished or has no goal)."
             self.ranking_md.content = ""

@@ -41,6 +41,8 @@ __all__ = [
 DEFAULT_SCENE = "office"
 SPEED_RANGE = (0.05, 100.0)
 """Simulation speeds the live loop accepts, times real time (a bad value cannot stall it)."""
+PAUSED_POLL_S = 0.02
+"""A paused loop looks for changes this often, seconds (a change wakes it at once)."""
 PORT_SEARCH = 100
 """How many ports after a busy one ``serve`` tries before giving up."""
 
@@ -103,6 +105,9 @@ class Workbench:
         self.server.on_client_connect(page_setup)
         self.redraw()
         self._stop = threading.Event()
+        self._changed = threading.Event()
+        """Set by every change of the session: a paused loop wakes at once on Play."""
+        self.session.on_change(self._changed.set)
         self._thread = threading.Thread(target=self._loop, name="workbench-loop", daemon=True)
 
     @property
@@ -198,7 +203,8 @@ class Workbench:
             else:
                 if s.revision != self._drawn_revision:
                     self.redraw()
-                time.sleep(0.02)
+                self._changed.wait(PAUSED_POLL_S)
+                self._changed.clear()
                 next_t = time.perf_counter()
 
 
