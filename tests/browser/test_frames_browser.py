@@ -75,13 +75,14 @@ def test_every_frame_drawn_while_playing_shows_one_state_whole(browser, wb):
     # A batch that arrives just as a frame starts is still applied in that frame, as before:
     # a few frames may be split, not most.
     assert sum(apart) <= 0.34 * len(moving), f"{sum(apart)} of {len(moving)} frames split"
+    page.close()
 
 
 def test_a_change_shows_in_one_frame_and_its_texture_in_the_next(browser, wb):
     """Paused, one step of the simulation changes the robot, the plan and the heatmap. The page
     shows the robot and the plan together in one frame, the heatmap (a texture the page decodes
     on its own) in the next, and draws little more: no 250 ms run of frames per request (beyond
-    these, viser's once-a-second frame and one React follow-up). Applied at the start of a
+    these, viser's once-a-second frame and React follow-ups). Applied at the start of a
     frame, the plan would show a frame after the robot: three changed frames."""
     wb.start()
     page = _open(browser, wb)
@@ -95,4 +96,6 @@ def test_a_change_shows_in_one_frame_and_its_texture_in_the_next(browser, wb):
         drawn = page.evaluate("() => window.__lapDrawn.length")
         changed = [t for t in page.evaluate("() => window.__lapProbe.changes.robot") if t > t0]
         assert 1 <= len(changed) <= 2, f"one change showed in {len(changed)} frames"
-        assert drawn <= len(changed) + 2, f"{drawn} frames drawn for {len(changed)} changed"
+        # A 250 ms run per request would draw several more (a frame takes 100-300 ms).
+        assert drawn <= len(changed) + 3, f"{drawn} frames drawn for {len(changed)} changed"
+    page.close()
