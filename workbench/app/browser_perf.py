@@ -12,6 +12,9 @@ the first frame whose pixels changed where the user looks:
 * **Pause -> still**: from the click on Pause to the last changed frame around the robot (no
   frame changes for ``QUIET_S`` after it; a frame changing later counts as not paused).
 
+Last, paused, what one frame costs the page, layer by layer, and what the probe's read costs
+(:mod:`workbench.app.frame_cost`).
+
 While playing for ``PLAYING_S`` the page's robot node is also read on every animation frame:
 **frame interval while playing** is the time between two poses shown (how often the page takes
 in and draws a new state), **age of the pose shown** how long before it was shown the simulation
@@ -32,6 +35,8 @@ import shutil
 import time
 
 import numpy as np
+
+from workbench.app.frame_cost import format_frame_costs, frame_costs
 
 __all__ = [
     "ARGS",
@@ -331,6 +336,9 @@ def browser_benchmark(scene: str | None = None, *, samples: int = 8) -> dict:
                 play, pause = _click_samples(page, wb, samples)
                 wb.edit(wb.session.reset)
                 interval, age = _playing_samples(page, wb)
+                wb.edit(wb.session.reset)
+                time.sleep(1.0)
+                frames = frame_costs(page, wb.server)
             finally:
                 browser.close()
     finally:
@@ -345,6 +353,7 @@ def browser_benchmark(scene: str | None = None, *, samples: int = 8) -> dict:
         "pause_click_to_still_ms": _stats(pause),
         "playing_frame_interval_ms": _stats(interval),
         "playing_pose_age_ms": _stats(age),
+        "frame_cost": frames,
     }
 
 
@@ -373,4 +382,6 @@ def format_browser(result: dict) -> str:
         p90 = f"{s['p90']:.0f}" if "p90" in s else "-"
         missed = f"{s['n']} poses" if key.startswith("playing") else f"{s['missed']} of {s['n']}"
         lines.append(f"| {label} | {med} | {p90} | {target or '-'} | {missed} |")
+    if "frame_cost" in result:
+        lines += ["", format_frame_costs(result["frame_cost"])]
     return "\n".join(lines)
