@@ -21,7 +21,10 @@ start of the next frame, where the new poses are drawn at once but the new geome
 trail, cells: React props) only in the frame after. The script makes a request draw one frame
 (what finishes later, a texture or a React update, asks for its own; viser's once-a-second frame
 catches anything else) and applies each batch of messages as it arrives, between frames, as
-viser itself does for a hidden tab: the next frame then shows all of it.
+viser itself does for a hidden tab: the next frame then shows all of it. A batch that comes in
+just before a frame starts is taken in by that frame, which then draws nothing (the page keeps
+its last picture); the frame asked for after React's commit draws it whole, some 20 ms later
+rather than a whole frame later.
 """
 
 from __future__ import annotations
@@ -108,6 +111,21 @@ ONE_FRAME_PER_CHANGE_JS = """
   };
   // One frame per request, not a 250 ms run of them; none while a batch is on its way in.
   m.requestRender = () => { if (!applying && !drawing) invalidate(); };
+  // A frame that starts while a batch is held (it came in just before the frame, its task
+  // behind the frame) takes the batch in and draws nothing: the frame asked for after React's
+  // commit draws it whole, a few milliseconds later instead of a frame later.
+  let skip = false;
+  const gl = state.gl;
+  if (typeof state.internal.subscribe === 'function' && gl && typeof gl.render === 'function') {
+    state.internal.subscribe({current: () => {
+      if (held.length) { push.apply(queue, held.splice(0)); skip = true; }
+    }}, -200000, root);  // before viser's own drain (-100000)
+    const render = gl.render;
+    gl.render = function (...args) {
+      if (skip) { skip = false; return undefined; }
+      return render.apply(this, args);
+    };
+  }
   window.__lapOneFramePerChange = true;  // what a test can see
 })();
 """
