@@ -95,7 +95,9 @@ OBSTACLE_UNKNOWN = (200, 90, 90)
 PEOPLE = (250, 120, 40)
 EMPTY_SEGMENTS = np.zeros((0, 2, 3), dtype=np.float32)
 ARC_SEGMENTS = 4
-"""Segments per drawn candidate arc (its projected states are thinned to this many)."""
+"""Segments per drawn candidate arc (its projected states are thinned to this many). Driving
+four of the shipped scenes, four keep every arc within 8 mm of its curve (4 px with the follow camera);
+three would be 23 mm, five cost a quarter more to draw."""
 GROUND_CELL_M = 1.0
 """Spacing of the ground grid's lines, metres."""
 GROUND_GREY = (205, 205, 205)
@@ -107,8 +109,8 @@ LINE_PX = {"route": 3.0, "trail": 2.5, "heading": 3.0, "overlay": 2.5}
 screen units a line is drawn once; in world units viser draws it twice (a core and a blended
 antialiasing fringe), and a software renderer pays for every segment drawn."""
 TRAIL_STEP_M = 0.05
-"""The trail keeps a point once the robot moved this far from the last kept one, metres: a
-robot standing or turning adds segments of no length that cost as much to draw as long ones."""
+"""The trail is drawn through a point per this much distance driven, metres: a robot standing
+or turning on the spot adds segments of no length that cost as much to draw as long ones."""
 
 
 def evaluator_colour(name: str) -> tuple[int, int, int]:
@@ -500,7 +502,7 @@ class Layers:
         self.trail = screen_lines("/trail", (0, 0, 0), LINE_PX["trail"])
         self.subgoal: viser.IcosphereHandle = s.add_icosphere(
             "/subgoal", radius=0.12, color=SUBGOAL, position=(0, 0, 0.12), subdivisions=1
-        )
+        )  # 80 faces, not 320: round enough at 12 cm
         self.stall_label: viser.LabelHandle = s.add_label(
             "/stall", "", position=(0, 0, 0.6), visible=False, font_screen_scale=1.3
         )
