@@ -12,14 +12,18 @@ the first frame whose pixels changed where the user looks:
 * **Pause -> still**: from the click on Pause to the last changed frame around the robot (no
   frame changes for ``QUIET_S`` after it; a frame changing later counts as not paused).
 
+Last, paused, what one frame costs the page, layer by layer, and what the probe's read costs
+(:mod:`workbench.app.frame_cost`).
+
 While playing for ``PLAYING_S`` the page's robot node is also read on every animation frame:
 **frame interval while playing** is the time between two poses shown (how often the page takes
 in and draws a new state), **age of the pose shown** how long before it was shown the simulation
 computed it (the page's and the server's clocks compared directly, on one machine).
 
-Pixels are read in the page on every animation frame: the WebGL canvas (viser draws with
-``preserveDrawingBuffer``) copied into a small 2-D canvas, compared with the frame before;
-timestamps are the page's own ``performance.now()``, as are the events'. Median and p90 over
+Pixels are read in the page on every animation frame in which the page drew a new frame (a
+frame not drawn cannot change them; between frames the probe costs nothing): the WebGL canvas
+(viser draws with ``preserveDrawingBuffer``) copied into a small 2-D canvas, compared with the
+frame before; timestamps are the page's own ``performance.now()``, as are the events'. Median and p90 over
 ``samples`` repetitions each, milliseconds.
 """
 
@@ -32,7 +36,17 @@ import time
 
 import numpy as np
 
-__all__ = ["ARGS", "CHROMIUM", "browser_benchmark", "format_browser", "screen_position"]
+from workbench.app.frame_cost import format_frame_costs, frame_costs
+
+__all__ = [
+    "ARGS",
+    "CHROMIUM",
+    "PROBE_JS",
+    "browser_benchmark",
+    "format_browser",
+    "screen_position",
+    "square_around",
+]
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 ARGS = [
@@ -62,7 +76,7 @@ PLAYING_S = 5.0
 WAIT_S = 20.0
 """Longest wait for one effect before the sample counts as missed, seconds."""
 
-_PROBE_JS = """
+PROBE_JS = """
 (args) => {
   const [rects, colourStep, changedPx] = args;
   const m = window.__viserMutable;
@@ -79,13 +93,22 @@ _PROBE_JS = """
     ctx.drawImage(gl, (x - r.left) * s, (y - r.top) * s, w * s, h * s, 0, 0, w, h);
     return ctx.getImageData(0, 0, w, h).data;
   };
+  // A frame the page did not draw cannot have changed pixels: read only after a new one
+  // (three.js counts the frames it draws), so the probe costs nothing between frames.
+  const info = window.__viserTestpoints && window.__viserTestpoints.rendererInfo;
+  let drawn = -1;
+  probe.reads = 0;
   probe.setRects = (rs) => {
-    probe.rects = rs; probe.last = {};
+    probe.rects = rs; probe.last = {}; drawn = -1;  // the next animation frame reads
     for (const n in rs) probe.changes[n] = probe.changes[n] ?? [];
   };
   probe.setRects(rects);
   const loop = (t) => {
     if (!probe.running) return;
+    const frame = info ? info.render.frame : NaN;
+    if (frame === drawn) { requestAnimationFrame(loop); return; }
+    drawn = frame;
+    probe.reads++;
     for (const n in probe.rects) {
       const d = grab(...probe.rects[n]);
       const b = probe.last[n];
@@ -105,7 +128,7 @@ _PROBE_JS = """
 """
 
 
-def _square(xy, side: int = REGION_PX) -> list[int]:
+def square_around(xy, side: int = REGION_PX) -> list[int]:
     return [int(xy[0] - side / 2), int(xy[1] - side / 2), side, side]
 
 
@@ -179,13 +202,14 @@ def _wait_change(page, name: str, t0: float) -> float | None:
 def _drag_samples(page, wb, samples: int) -> tuple[list[float], list[float]]:
     """Goal drags while paused: ms to the goal moving on screen and to the new plan."""
     follow, plan = [], []
-    robot = _square(screen_position(page, "/robot"))
+    robot = square_around(screen_position(page, "/robot"))
     for k in range(samples):
         gx, gy = screen_position(page, "/goals/0")
         sign = 1 if k % 2 == 0 else -1
         tx, ty = gx + sign * DRAG_JUMP_PX[0], gy + sign * DRAG_JUMP_PX[1]
         page.evaluate(
-            "(r) => window.__lapProbe.setRects(r)", {"robot": robot, "goal": _square((tx, ty))}
+            "(r) => window.__lapProbe.setRects(r)",
+            {"robot": robot, "goal": square_around((tx, ty))},
         )
         page.mouse.move(gx, gy)
         page.mouse.down()
@@ -211,7 +235,7 @@ def _click_samples(page, wb, samples: int) -> tuple[list[float], list[float]]:
     play = _centre(page.get_by_role("button", name="Play", exact=True))
     pause = _centre(page.get_by_role("button", name="Pause", exact=True))
     for _ in range(samples):
-        robot = _square(screen_position(page, "/robot"), 2 * REGION_PX)
+        robot = square_around(screen_position(page, "/robot"), 2 * REGION_PX)
         page.evaluate("(r) => window.__lapProbe.setRects(r)", {"robot": robot})
         _settle(page, "robot")
         n_clicks = page.evaluate("() => window.__lapProbe.clicks.length")
@@ -306,12 +330,15 @@ def browser_benchmark(scene: str | None = None, *, samples: int = 8) -> dict:
             try:
                 page = open_workbench_page(browser, wb.url)
                 time.sleep(2.0)  # the first frames: textures, fonts
-                page.evaluate(_PROBE_JS, [{}, COLOUR_STEP, CHANGED_PX])
+                page.evaluate(PROBE_JS, [{}, COLOUR_STEP, CHANGED_PX])
                 follow, plan = _drag_samples(page, wb, samples)
                 wb.edit(wb.session.reset)
                 play, pause = _click_samples(page, wb, samples)
                 wb.edit(wb.session.reset)
                 interval, age = _playing_samples(page, wb)
+                wb.edit(wb.session.reset)
+                time.sleep(1.0)
+                frames = frame_costs(page, wb.server)
             finally:
                 browser.close()
     finally:
@@ -326,6 +353,7 @@ def browser_benchmark(scene: str | None = None, *, samples: int = 8) -> dict:
         "pause_click_to_still_ms": _stats(pause),
         "playing_frame_interval_ms": _stats(interval),
         "playing_pose_age_ms": _stats(age),
+        "frame_cost": frames,
     }
 
 
@@ -354,4 +382,6 @@ def format_browser(result: dict) -> str:
         p90 = f"{s['p90']:.0f}" if "p90" in s else "-"
         missed = f"{s['n']} poses" if key.startswith("playing") else f"{s['missed']} of {s['n']}"
         lines.append(f"| {label} | {med} | {p90} | {target or '-'} | {missed} |")
+    if "frame_cost" in result:
+        lines += ["", format_frame_costs(result["frame_cost"])]
     return "\n".join(lines)

@@ -12,6 +12,19 @@ pointer's release, while the server re-plans and then confirms the position.
 :data:`TOAST_ONCE_JS` keeps viser's "Software WebGL rendering detected" notice to the first page
 load of a browser: the page remembers (``localStorage``) that it has shown it and closes it on
 every later load. Scripts go only to the live page's connection, never into an HTML export.
+
+:data:`ONE_FRAME_PER_CHANGE_JS`: with software WebGL a frame takes 100-300 ms and the page's
+thread waits for it, so every frame that shows nothing new holds up the next message and the next
+click. viser's page (1.1) draws on demand, but (a) every request for a frame keeps drawing for a
+further 250 ms, for changes that finish later, and (b) it applies the messages that arrived at the
+start of the next frame, where the new poses are drawn at once but the new geometry (candidates,
+trail, cells: React props) only in the frame after. The script makes a request draw one frame
+(what finishes later, a texture or a React update, asks for its own; viser's once-a-second frame
+catches anything else) and applies each batch of messages as it arrives, between frames, as
+viser itself does for a hidden tab: the next frame then shows all of it. A batch that comes in
+just before a frame starts is taken in by that frame, which then draws nothing (the page keeps
+its last picture); the frame asked for after React's commit draws it whole, some 20 ms later
+rather than a whole frame later.
 """
 
 from __future__ import annotations
@@ -25,9 +38,10 @@ from viser._messages import RunJavascriptMessage
 __all__ = [
     "DRAG_PREVIEW_JS",
     "NOTICE_TITLE",
+    "ONE_FRAME_PER_CHANGE_JS",
     "TOAST_ONCE_JS",
+    "page_setup",
     "run_js",
-    "software_webgl_toast_once",
     "start_drag_preview",
 ]
 
@@ -62,6 +76,60 @@ TOAST_ONCE_JS = """
 })();
 """.replace("TITLE", repr(NOTICE_TITLE)).replace("WAIT_MS", str(NOTICE_WAIT_MS))
 """Shows the software-WebGL notice on a browser's first load only (closes it on later loads)."""
+
+
+ONE_FRAME_PER_CHANGE_JS = """
+(() => {
+  const m = window.__viserMutable;
+  const root = m && m.scene && m.scene.__r3f && m.scene.__r3f.root;
+  const state = root && typeof root.getState === 'function' && root.getState();
+  const queue = m && m.messageQueue;
+  if (!state || typeof state.invalidate !== 'function' || !Array.isArray(queue)) return;
+  if (window.__lapOneFramePerChange) return;  // once per page
+  const invalidate = state.invalidate;
+  // What arrives waits here, out of the frame's reach, for a task of its own: after the batches
+  // already waiting for the page's thread (a burst after a long frame is applied at once), it
+  // applies them; a task after that (behind React's own, which commits the new geometry) asks
+  // for the frame, which then draws the new poses and the new geometry together.
+  const push = queue.push;
+  const held = [];
+  const apply = new MessageChannel();
+  const draw = new MessageChannel();
+  let applying = false, drawing = false;
+  apply.port1.onmessage = () => {
+    applying = false;
+    push.apply(queue, held.splice(0));
+    if (m.getRenderRequestState === 'ready' && m.drainMessageQueue) m.drainMessageQueue();
+    drawing = true;
+    draw.port2.postMessage(0);
+  };
+  draw.port1.onmessage = () => { drawing = false; invalidate(); };
+  queue.push = function (...items) {
+    for (const item of items) held.push(item);
+    if (!applying) { applying = true; apply.port2.postMessage(0); }
+    return queue.length + held.length;
+  };
+  // One frame per request, not a 250 ms run of them; none while a batch is on its way in.
+  m.requestRender = () => { if (!applying && !drawing) invalidate(); };
+  // A frame that starts while a batch is held (it came in just before the frame, its task
+  // behind the frame) takes the batch in and draws nothing: the frame asked for after React's
+  // commit draws it whole, a few milliseconds later instead of a frame later.
+  let skip = false;
+  const gl = state.gl;
+  if (typeof state.internal.subscribe === 'function' && gl && typeof gl.render === 'function') {
+    state.internal.subscribe({current: () => {
+      if (held.length) { push.apply(queue, held.splice(0)); skip = true; }
+    }}, -200000, root);  // before viser's own drain (-100000)
+    const render = gl.render;
+    gl.render = function (...args) {
+      if (skip) { skip = false; return undefined; }
+      return render.apply(this, args);
+    };
+  }
+  window.__lapOneFramePerChange = true;  // what a test can see
+})();
+"""
+"""One frame per change, with all of the change in it (module docstring)."""
 
 
 DRAG_PREVIEW_JS = """
@@ -117,11 +185,12 @@ def run_js(client, source: str) -> bool:
     return True
 
 
-def software_webgl_toast_once(client) -> None:
-    """Keep viser's software-WebGL notice to ``client``'s browser's first load (a connect hook).
+def page_setup(client) -> None:
+    """A connect hook: the software-WebGL notice on ``client``'s browser's first load only
+    (:data:`TOAST_ONCE_JS`), one frame per change (:data:`ONE_FRAME_PER_CHANGE_JS`).
 
-    The script goes with the page's first camera report: one sent with the connection itself
-    arrives before the page handles scripts, and is lost.
+    The scripts go with the page's first camera report: one sent with the connection itself
+    arrives before the page handles scripts (and before its 3-D view exists), and is lost.
     """
     sent = threading.Event()
 
@@ -129,6 +198,7 @@ def software_webgl_toast_once(client) -> None:
         if not sent.is_set():
             sent.set()
             run_js(client, TOAST_ONCE_JS)
+            run_js(client, ONE_FRAME_PER_CHANGE_JS)
 
     client.camera.on_update(first_camera)
 

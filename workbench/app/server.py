@@ -20,7 +20,7 @@ from collections import deque
 from pathlib import Path
 
 from workbench.app.access import GuardedViserServer, serving_policy, url_with_token
-from workbench.app.client_js import software_webgl_toast_once
+from workbench.app.client_js import page_setup
 from workbench.app.feedback import Feedback
 from workbench.app.layers import MAX_GROUND_M, Layers, ground_point
 from workbench.app.outdir import DEFAULT_OUT, OutputFolder
@@ -41,6 +41,8 @@ __all__ = [
 DEFAULT_SCENE = "office"
 SPEED_RANGE = (0.05, 100.0)
 """Simulation speeds the live loop accepts, times real time (a bad value cannot stall it)."""
+PAUSED_POLL_S = 0.02
+"""A paused loop looks for changes this often, seconds (a change wakes it at once)."""
 PORT_SEARCH = 100
 """How many ports after a busy one ``serve`` tries before giving up."""
 
@@ -100,9 +102,12 @@ class Workbench:
         self._obstacle_dragged = self.layers.obstacle_dragged
         self._goal_dragged = self.layers.goal_dragged
         self.session.on_change(self.redraw)
-        self.server.on_client_connect(software_webgl_toast_once)
+        self.server.on_client_connect(page_setup)
         self.redraw()
         self._stop = threading.Event()
+        self._changed = threading.Event()
+        """Set by every change of the session: a paused loop wakes at once on Play."""
+        self.session.on_change(self._changed.set)
         self._thread = threading.Thread(target=self._loop, name="workbench-loop", daemon=True)
 
     @property
@@ -133,12 +138,16 @@ class Workbench:
         return func(*args, **kwargs)
 
     def redraw(self) -> float:
-        """Push every layer and the panel for the current state; returns the milliseconds."""
+        """Push every layer and the panel for the current state; returns the milliseconds.
+
+        One batch (viser's ``atomic``): a page applies all of a state's changes in the same
+        frame, so a new state costs it one frame, not one per part that happened to arrive."""
         with self._draw_lock:
             t0 = time.perf_counter()
             frame = self.session.frame()
-            self.layers.draw(frame)
-            self.panels.sync(frame, self.layers.legend)
+            with self.server.atomic():
+                self.layers.draw(frame)
+                self.panels.sync(frame, self.layers.legend)
             self._drawn_revision = self.session.revision
             ms = 1e3 * (time.perf_counter() - t0)
             self.draw_ms.append(ms)
@@ -177,7 +186,7 @@ class Workbench:
                 speed = s.speed if math.isfinite(s.speed) else 1.0
                 period = s.model.control_period_s / min(max(speed, SPEED_RANGE[0]), SPEED_RANGE[1])
                 try:
-                    s.step()  # its listener redraws
+                    s.play_step()  # its listener redraws; none once Pause has landed
                 except Exception as exc:  # keep serving, stop the robot
                     s.stop_robot(f"{type(exc).__name__}: {exc}")
                     self.feedback.notify(
@@ -194,7 +203,8 @@ class Workbench:
             else:
                 if s.revision != self._drawn_revision:
                     self.redraw()
-                time.sleep(0.02)
+                self._changed.wait(PAUSED_POLL_S)
+                self._changed.clear()
                 next_t = time.perf_counter()
 
 
