@@ -555,7 +555,8 @@ def solve_lattice(
     ``turn_m``: the cost of one heading step. ``seed`` (n * n,): the cost of stopping in each
     cell, any heading. ``penalty`` (n, n) >= 0 or None: a forward move *into* cell ``c`` costs
     ``forward_m * (1 + penalty[c])``. ``needed``: as for :func:`solve_grid`, every heading of
-    its free cells; ``penalty_max`` and ``seed_range`` as for :func:`solve_grid`. Node index ``h * n * n + c``; returns ``dist`` (K * n * n,), ``succ``
+    its free cells; ``penalty_max`` and ``seed_range`` as for :func:`solve_grid`. Node index
+    ``h * n * n + c``; returns ``dist`` (K * n * n,), ``succ``
     (K * n * n,) int32 and None or an :class:`Unfinished` as :func:`solve_grid` does, or None
     (a turn cost of 0, say).
     """

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -274,9 +275,7 @@ class LocalPlanner:
             else:
                 robot_cost = float(sample_cost(grid, ctx.lmap, np.zeros(1), np.zeros(1))[0])
 
-        chosen, n_tied = choose(scores, batch, None)
-        if n_tied > 1:  # the aim breaks ties only: worked out only for them
-            chosen, n_tied = choose(scores, batch, _aim_rad(path, pose, goal))
+        chosen, n_tied = choose(scores, batch, lambda: _aim_rad(path, pose, goal))
         notes = []
         if utility is not None and utility.goal.moved_m > 0:
             notes.append(f"goal moved {utility.goal.moved_m:.2f} m out of the thickened walls")
@@ -342,13 +341,16 @@ AIM_AHEAD_M = 0.5
 """The robot aims at the point this far along its shortest path (metres) when breaking ties."""
 
 
-def choose(scores: np.ndarray, batch: TrajectoryBatch, aim_rad: float | None) -> tuple[int, int]:
+def choose(
+    scores: np.ndarray, batch: TrajectoryBatch, aim: Callable[[], float | None]
+) -> tuple[int, int]:
     """``(index, n_tied)``: the best-scored candidate and how many share its score.
 
     The paper is silent on ties. A 2-D utility rates every turn in place the same, since the
     position does not move; taking the first of them would always turn the same way, often the
-    long way round. Ties go to the candidate whose projected heading points closest to
-    ``aim_rad`` (the direction of the shortest path, else of the goal), then to the faster one.
+    long way round. Ties go to the candidate whose projected heading points closest to the
+    direction ``aim()`` gives (radians: the shortest path's, else the goal's; called only when
+    candidates tie), then to the faster one; ``aim()`` None takes the first of them.
     ``(-1, 0)`` when no candidate is rated.
     """
     finite = np.isfinite(scores)
@@ -358,7 +360,8 @@ def choose(scores: np.ndarray, batch: TrajectoryBatch, aim_rad: float | None) ->
             return -1, 0
         best = float(scores[finite].max())
     tied = np.flatnonzero(finite & (scores >= best - TIE_RELATIVE * max(1.0, abs(best))))
-    if tied.size == 1 or aim_rad is None:
+    aim_rad = aim() if tied.size > 1 else None
+    if aim_rad is None:
         return int(tied[0]), int(tied.size)
     error = np.abs(np.angle(np.exp(1j * (batch.theta_rad[tied, -1] - aim_rad))))
     order = np.lexsort((-batch.v_mps[tied], np.round(error, 9)))
