@@ -54,3 +54,47 @@ def test_the_ground_grid_covers_its_bounds_on_whole_cells_and_no_more(bounds):
     for k in (0, 1):  # every line on a whole multiple of the cell
         pos = seg[vertical, 0, 0] if k == 0 else seg[~vertical, 0, 1]
         assert np.allclose(pos / GROUND_CELL_M, np.round(pos / GROUND_CELL_M))
+
+
+def test_the_heatmap_is_current_when_paused_and_at_most_a_period_old_while_playing(tmp_path):
+    """Paused, every redraw shows the cost-to-go of the state shown; playing, the texture is
+    re-sent at most every HEATMAP_PERIOD_S, counted from Play (the paused state's heatmap is
+    current then: the first steps send none, so the page need not wait for a texture)."""
+    import time
+
+    from workbench.app.layers import HEATMAP_PERIOD_S, utility_layer
+    from workbench.app.server import Workbench
+
+    wb = Workbench("office", port=0, out=tmp_path)
+    try:
+        s, lay = wb.session, wb.layers
+        current = lambda: utility_layer(s.decision, heading_rad=lay.def3d_heading_rad)[0]  # noqa: E731
+        sent = []
+        handle_cls = type(lay.utility)
+        image_prop = handle_cls.image
+
+        def record(handle, value):
+            sent.append(s.sim.t_s)
+            image_prop.fset(handle, value)
+
+        handle_cls.image = property(image_prop.fget, record)
+        try:
+            s.step()  # paused: redrawn with its own heatmap
+            assert np.array_equal(lay.utility.image, current()) and len(sent) == 1
+            time.sleep(HEATMAP_PERIOD_S)  # paused a while
+            t_play = time.perf_counter()
+            s.set_playing(True)
+            while time.perf_counter() - t_play < 0.8 * HEATMAP_PERIOD_S:
+                s.play_step()
+            assert len(sent) == 1, "a step right after Play re-sent the heatmap"
+            time.sleep(max(0.0, HEATMAP_PERIOD_S - (time.perf_counter() - t_play)))
+            s.play_step()
+            assert len(sent) == 2 and np.array_equal(lay.utility.image, current())
+            s.play_step()
+            assert len(sent) == 2  # within the period again
+            s.set_playing(False)  # paused: the state shown gets its heatmap at once
+            assert len(sent) == 3 and np.array_equal(lay.utility.image, current())
+        finally:
+            handle_cls.image = image_prop
+    finally:
+        wb.stop()

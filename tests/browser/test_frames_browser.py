@@ -1,10 +1,12 @@
 """How the page draws, in a real headless Chromium: one frame per change, and each frame whole.
 
 viser's page applies the messages that arrived at the start of its next frame, where new poses
-are drawn at once but new geometry (React props) only a frame later; and every request for a
-frame keeps it drawing for a further 250 ms. The workbench's page script
-(``client_js.ONE_FRAME_PER_CHANGE_JS``) applies each batch between frames and draws one frame
-per request. Both are checked here by what the page's renderer is given to draw."""
+are drawn at once but new geometry (React props) only a frame later, and a new image (the
+heatmap) whenever the page has decoded it; and every request for a frame keeps it drawing for a
+further 250 ms. The workbench's page script (``client_js.ONE_FRAME_PER_CHANGE_JS``) applies
+each batch between frames, waits for a new image's texture, draws one frame per request, and
+after a click on the panel draws nothing until the server has answered it. All of it is checked
+here by what the page's renderer really draws."""
 
 import time
 
@@ -22,7 +24,9 @@ SPLIT_AT_MOST = 0.6
 steps (a batch landing just as a frame starts)."""
 
 # Wraps the renderer's draw call: for every frame drawn, the robot node's position (a pose,
-# applied in the frame itself) and the trail's last point (geometry, applied through React).
+# applied in the frame itself) and the trail's last point (geometry, applied through React). A
+# call the page script turns away (it draws nothing) does not count: three.js counts the frames
+# it really drew.
 RECORD_JS = """() => {
   const m = window.__viserMutable;
   const gl = m.scene.__r3f.root.getState().gl;
@@ -37,9 +41,13 @@ RECORD_JS = """() => {
   };
   const render = gl.render;
   gl.render = function (...args) {
-    const r = m.nodeRefFromName['/robot'];
-    out.push([performance.now(), r.position.x, r.position.y, trailEnd()]);
-    return render.apply(this, args);
+    const before = gl.info.render.frame;
+    const result = render.apply(this, args);
+    if (gl.info.render.frame !== before) {
+      const r = m.nodeRefFromName['/robot'];
+      out.push([performance.now(), r.position.x, r.position.y, trailEnd()]);
+    }
+    return result;
   };
 }"""
 
@@ -83,24 +91,71 @@ def test_every_frame_drawn_while_playing_shows_one_state_whole(browser, wb):
     page.close()
 
 
-def test_a_change_shows_in_one_frame_and_its_texture_in_the_next(browser, wb):
-    """Paused, one step of the simulation changes the robot, the plan and the heatmap. The page
-    shows the robot and the plan together in one frame, the heatmap (a texture the page decodes
-    on its own) in the next, and draws little more: no 250 ms run of frames per request (beyond
-    these, viser's once-a-second frame and React follow-ups). Applied at the start of a
-    frame, the plan would show a frame after the robot: three changed frames."""
+def test_a_change_shows_in_one_frame_with_its_heatmap(browser, wb):
+    """Paused, one step of the simulation changes the robot, the plan and the heatmap (an image
+    the page decodes on its own, some tens of milliseconds after its batch). The page shows all
+    of it in one frame, and draws little more: no 250 ms run of frames per request (beyond this,
+    viser's once-a-second frame and React follow-ups). Drawn without waiting for the texture,
+    the heatmap would change in a second frame; applied at the start of a frame, the plan too."""
+    from workbench.app.client_js import TEXTURE_WAIT_MS
+
     wb.start()
     page = _open(browser, wb)
     time.sleep(2.0)  # the page's first frames
     robot = square_around(screen_position(page, "/robot"), 400)
     page.evaluate(PROBE_JS, [{"robot": robot}, COLOUR_STEP, CHANGED_PX])
+    single = 0
     for _ in range(3):
         t0 = page.evaluate("() => { window.__lapDrawn.length = 0; return performance.now(); }")
+        n_waits = page.evaluate("() => window.__lapTextureWaits.length")
         wb.edit(wb.session.step)  # one step, paused: the robot moves a little
         time.sleep(1.5)
         drawn = page.evaluate("() => window.__lapDrawn.length")
         changed = [t for t in page.evaluate("() => window.__lapProbe.changes.robot") if t > t0]
+        waits = page.evaluate("(n) => window.__lapTextureWaits.slice(n)", n_waits)
+        assert len(waits) == 1, f"the page waited {len(waits)} times for the new heatmap"
+        if waits[0] < TEXTURE_WAIT_MS:  # the texture came in time (a busy page may not)
+            assert len(changed) == 1, f"one change showed in {len(changed)} frames"
+            single += 1
         assert 1 <= len(changed) <= 2, f"one change showed in {len(changed)} frames"
         # A 250 ms run per request would draw several more (a frame takes 100-300 ms).
         assert drawn <= len(changed) + 3, f"{drawn} frames drawn for {len(changed)} changed"
+    assert single >= 1, "the heatmap never came within the wait"
+    page.close()
+
+
+def test_a_click_on_pause_draws_where_the_robot_stopped_next(browser, wb):
+    """Playing, states are on their way to the page when Pause is clicked. The page draws none
+    of them after the click: its first frame after the click shows the robot where it stopped
+    (the last frame drawn, seconds later), once the server has answered the click. Without the
+    hold, the page would draw the steps already sent first, a frame (100-300 ms) each."""
+    wb.start()
+    page = _open(browser, wb)
+    time.sleep(2.0)
+    pause = page.get_by_role("button", name="Pause", exact=True).bounding_box()
+    play = page.get_by_role("button", name="Play", exact=True).bounding_box()
+    centre = lambda box: (box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)  # noqa: E731
+    answered = 0
+    for _ in range(3):
+        page.mouse.click(*centre(play))
+        assert _wait(lambda: wb.session.playing, 20.0)
+        time.sleep(1.5)  # driving
+        n_holds = page.evaluate("() => window.__lapHolds.length")
+        page.evaluate("() => { window.__lapDrawn.length = 0; }")
+        page.mouse.click(*centre(pause))
+        assert _wait(lambda: not wb.session.playing, 20.0)
+        time.sleep(1.5)
+        holds = page.evaluate("(n) => window.__lapHolds.slice(n)", n_holds)
+        assert len(holds) == 1 and holds[0][2] in ("answer", "timeout"), holds
+        start, _, how = holds[0]
+        drawn = [d for d in page.evaluate("() => window.__lapDrawn.slice()") if d[0] > start]
+        assert drawn, "nothing drawn after Pause"
+        if how == "answer":
+            answered += 1
+            first, last = drawn[0], drawn[-1]
+            assert abs(first[1] - last[1]) + abs(first[2] - last[2]) < 1e-6, (
+                f"the first frame after Pause showed the robot {first[1:3]}, it stopped at "
+                f"{last[1:3]}"
+            )
+    assert answered >= 1, "the server never answered a click within the page's hold"
     page.close()

@@ -36,16 +36,33 @@ import threading
 from viser._messages import RunJavascriptMessage
 
 __all__ = [
+    "CLICK_ANSWERED_JS",
+    "CLICK_HOLD_MS",
     "DRAG_PREVIEW_JS",
     "NOTICE_TITLE",
     "ONE_FRAME_PER_CHANGE_JS",
     "TOAST_ONCE_JS",
+    "answer_click",
     "page_setup",
     "run_js",
     "start_drag_preview",
 ]
 
 LOG = logging.getLogger(__name__)
+
+TEXTURE_WAIT_MS = 250
+"""Longest a frame waits for a new image's texture, milliseconds (the page decodes a 200 x 200
+heatmap in a few; a busy page takes longer, and an image that never decodes must not freeze
+the view)."""
+TEXTURE_POLL_MS = 4
+"""How often the page looks whether the texture has landed, milliseconds."""
+CLICK_HOLD_MS = 150
+"""After a click on the panel the page draws no frame until the server has answered it
+(:func:`answer_click`), for this long at most, milliseconds: the answer (a few tens of
+milliseconds away) is drawn in the next frame, not after one more frame of the states already
+on their way (100-300 ms with software WebGL)."""
+CLICK_ANSWERED_JS = "window.__lapClickAnswered && window.__lapClickAnswered();"
+"""Tells a page that what its click changed has been sent (ends the hold of CLICK_HOLD_MS)."""
 
 NOTICE_TITLE = "Software WebGL rendering detected"
 """The title of viser's notice (its client's BrowserWarning.tsx)."""
@@ -87,6 +104,7 @@ ONE_FRAME_PER_CHANGE_JS = """
   if (!state || typeof state.invalidate !== 'function' || !Array.isArray(queue)) return;
   if (window.__lapOneFramePerChange) return;  // once per page
   const invalidate = state.invalidate;
+  const now = () => performance.now();
   // What arrives waits here, out of the frame's reach, for a task of its own: after the batches
   // already waiting for the page's thread (a burst after a long frame is applied at once), it
   // applies them; a task after that (behind React's own, which commits the new geometry) asks
@@ -96,29 +114,93 @@ ONE_FRAME_PER_CHANGE_JS = """
   const apply = new MessageChannel();
   const draw = new MessageChannel();
   let applying = false, drawing = false;
+  // A new image (the heatmap) is decoded by the page after its batch is applied: the frame
+  // waits for its texture (WAIT_MS at most), so the image lands in the same frame as the rest.
+  let waiting = null;  // {before: [[node name, its texture before]], t0}
+  // A click on the panel (Pause, Step, a switch) is answered by the server within a few tens
+  // of milliseconds: the frames that would show the states already on their way are not drawn
+  // until the server says it has answered (answer_click) or for HOLD_MS at most, so the first
+  // frame drawn after the click shows its answer.
+  let holdUntil = 0;
+  const holds = window.__lapHolds = [];  // [click ms, hold ms, 'answer' | 'timeout'] (tests)
+  const textures = window.__lapTextureWaits = [];  // ms each texture wait took (tests)
+  const keep = (list, item) => { list.push(item); if (list.length > 100) list.shift(); };
+  const mayDraw = () => !applying && !drawing && waiting === null && now() >= holdUntil;
+
+  const textureOf = (name) => {
+    const node = m.nodeRefFromName[name];
+    let map;
+    if (node) node.traverse((o) => { if (map === undefined && o.material && 'map' in o.material) map = o.material.map; });
+    return map;
+  };
+  const poll = () => {
+    if (waiting === null) return;
+    const ms = now() - waiting.t0;
+    const landed = waiting.before.every(([name, old]) => textureOf(name) !== old);
+    if (!landed && ms < WAIT_MS) { setTimeout(poll, POLL_MS); return; }
+    keep(textures, Math.round(ms));
+    waiting = null;
+    if (mayDraw()) invalidate();
+  };
+  const take = () => {
+    const batch = held.splice(0);
+    const images = batch.filter((x) => x.type === 'SceneNodeUpdateMessage' && x.updates && '_data' in x.updates && m.nodeRefFromName[x.name]);
+    const before = images.map((x) => [x.name, textureOf(x.name)]);
+    push.apply(queue, batch);
+    if (before.length && waiting === null) {
+      waiting = {before, t0: now()};
+      setTimeout(poll, POLL_MS);
+    }
+  };
   apply.port1.onmessage = () => {
     applying = false;
-    push.apply(queue, held.splice(0));
+    take();
     if (m.getRenderRequestState === 'ready' && m.drainMessageQueue) m.drainMessageQueue();
     drawing = true;
     draw.port2.postMessage(0);
   };
-  draw.port1.onmessage = () => { drawing = false; invalidate(); };
+  draw.port1.onmessage = () => { drawing = false; if (mayDraw()) invalidate(); };
   queue.push = function (...items) {
     for (const item of items) held.push(item);
     if (!applying) { applying = true; apply.port2.postMessage(0); }
     return queue.length + held.length;
   };
-  // One frame per request, not a 250 ms run of them; none while a batch is on its way in.
-  m.requestRender = () => { if (!applying && !drawing) invalidate(); };
+  // One frame per request, not a 250 ms run of them; none while a batch is on its way in, its
+  // image is decoded or a click waits for its answer.
+  m.requestRender = () => { if (mayDraw()) invalidate(); };
+
+  document.addEventListener('click', (e) => {
+    const canvas = m.canvas;
+    if (canvas && canvas.contains && canvas.contains(e.target)) return;  // the 3-D view's own
+    const hold = [Math.round(now()), null, null];
+    keep(holds, hold);
+    holdUntil = now() + HOLD_MS;
+    setTimeout(() => {
+      if (hold[2] !== null) return;
+      hold[1] = Math.round(now() - hold[0]); hold[2] = 'timeout';
+      holdUntil = 0;
+      if (mayDraw()) invalidate();
+    }, HOLD_MS);
+  }, true);
+  window.__lapClickAnswered = () => {  // the click's answer came in before this script
+    const hold = holds[holds.length - 1];
+    if (hold && hold[2] === null) { hold[1] = Math.round(now() - hold[0]); hold[2] = 'answer'; }
+    holdUntil = 0;
+    drawing = true;
+    draw.port2.postMessage(0);  // a task behind React's commit of the answer
+  };
+
   // A frame that starts while a batch is held (it came in just before the frame, its task
   // behind the frame) takes the batch in and draws nothing: the frame asked for after React's
-  // commit draws it whole, a few milliseconds later instead of a frame later.
+  // commit draws it whole, a few milliseconds later instead of a frame later. A frame that
+  // starts while an image is decoded or a click is answered draws nothing either: the page
+  // keeps its last picture, and the end of the wait asks for the frame.
   let skip = false;
   const gl = state.gl;
   if (typeof state.internal.subscribe === 'function' && gl && typeof gl.render === 'function') {
     state.internal.subscribe({current: () => {
-      if (held.length) { push.apply(queue, held.splice(0)); skip = true; }
+      if (held.length) { take(); skip = true; }
+      if (waiting !== null || now() < holdUntil) skip = true;
     }}, -200000, root);  // before viser's own drain (-100000)
     const render = gl.render;
     gl.render = function (...args) {
@@ -129,6 +211,12 @@ ONE_FRAME_PER_CHANGE_JS = """
   window.__lapOneFramePerChange = true;  // what a test can see
 })();
 """
+for _name, _value in (
+    ("WAIT_MS", TEXTURE_WAIT_MS),
+    ("POLL_MS", TEXTURE_POLL_MS),
+    ("HOLD_MS", CLICK_HOLD_MS),
+):
+    ONE_FRAME_PER_CHANGE_JS = ONE_FRAME_PER_CHANGE_JS.replace(_name, str(_value))
 """One frame per change, with all of the change in it (module docstring)."""
 
 
@@ -201,6 +289,12 @@ def page_setup(client) -> None:
             run_js(client, ONE_FRAME_PER_CHANGE_JS)
 
     client.camera.on_update(first_camera)
+
+
+def answer_click(client) -> bool:
+    """Tell ``client``'s page that its click has been answered: what the click changed is already
+    on its way, so the page may draw (:data:`CLICK_HOLD_MS`)."""
+    return run_js(client, CLICK_ANSWERED_JS)
 
 
 def start_drag_preview(client, node_name: str, grab_xy) -> bool:

@@ -423,6 +423,7 @@ class Layers:
         self.top_k = 5
         self.radius_m = 0.25
         self._heatmap_sent = -1e9
+        self._live = False
         self.legend = (0.0, 0.0)
         self._camera_epoch = -1
         self._camera_mode = "free"
@@ -636,6 +637,12 @@ class Layers:
         """
         vis = self.visible
         now = time.perf_counter()
+        if live and not self._live:
+            # Playing starts: the heatmap shown (a paused state's, never throttled) is current
+            # until now, so the first steps need none and the page draws them without waiting
+            # for a texture to decode; the throttle runs from here.
+            self._heatmap_sent = now
+        self._live = live
         throttled = live and vis["utility"] and now - self._heatmap_sent < HEATMAP_PERIOD_S
         layer = None
         if vis["utility"] and not throttled:

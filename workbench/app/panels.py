@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
@@ -104,6 +105,22 @@ def _offered(value, options, what: str):
     return value
 
 
+def _answering(func, answer):
+    """``func`` (a guarded panel callback: it never raises, a failure having stopped the robot
+    and been shown), then ``answer(event.client)``."""
+
+    @functools.wraps(func)
+    def wrapper(event=None, *args, **kwargs):
+        try:
+            return func(event, *args, **kwargs)
+        finally:
+            client = getattr(event, "client", None)
+            if client is not None:
+                answer(client)
+
+    return wrapper
+
+
 class Panels:
     """Builds the GUI on a viser server; a view of ``session`` (see the module docstring)."""
 
@@ -115,13 +132,20 @@ class Panels:
         feedback: Feedback,
         out: OutputFolder,
         recorder: Recorder,
+        answer: Callable[[object], None] | None = None,
     ) -> None:
+        """``answer(client)``, when given, runs after each callback for the client whose input
+        it was (the workbench tells that page its click has been answered)."""
         self.server = server
         self.session = session
         self.feedback = feedback
         self.out = out
         self.recorder = recorder
-        self.guarded = feedback.guarded
+        self.guarded = (
+            feedback.guarded
+            if answer is None
+            else (lambda func: _answering(feedback.guarded(func), answer))
+        )
         self.notify = feedback.notify
         self._vspace_sent = -1e9
         gui = server.gui

@@ -20,7 +20,7 @@ from collections import deque
 from pathlib import Path
 
 from workbench.app.access import GuardedViserServer, serving_policy, url_with_token
-from workbench.app.client_js import page_setup
+from workbench.app.client_js import answer_click, page_setup
 from workbench.app.feedback import Feedback
 from workbench.app.layers import MAX_GROUND_M, Layers, ground_point
 from workbench.app.outdir import DEFAULT_OUT, OutputFolder
@@ -88,6 +88,9 @@ class Workbench:
         """Control periods the live loop could not keep to real time."""
         self.recording: RunRecorder | None = None
         """The HTML recording in progress (None when not recording)."""
+        self._answer_lock = threading.Lock()
+        self._answers: list = []
+        """Clients whose click is answered by the next redraw (:meth:`answer`)."""
         self.feedback = Feedback(self.server, self.session)
         self.layers = Layers(self.server, session=self.session, guard=self.feedback.guarded)
         self.layers.bind_ground_clicks()
@@ -97,6 +100,7 @@ class Workbench:
             feedback=self.feedback,
             out=self.out,
             recorder=self,
+            answer=self.answer,
         )
         # Drags as the benchmarks drive them (the layers' own handlers).
         self._obstacle_dragged = self.layers.obstacle_dragged
@@ -153,7 +157,22 @@ class Workbench:
             self.draw_ms.append(ms)
             if self.recording is not None:
                 self.recording.record(frame, self.layers.legend)
-            return ms
+        with self._answer_lock:
+            answers, self._answers = self._answers, []
+        for client in answers:
+            answer_click(client)
+        return ms
+
+    def answer(self, client) -> None:
+        """Tell ``client``'s page that its click has been answered, so it may draw (its page
+        holds its frames for a moment after a click, ``client_js.CLICK_HOLD_MS``): at once, what
+        the click changed having been drawn by then; while playing after the live loop's next
+        redraw (a Play's answer is the robot's first step)."""
+        if self.session.playing:
+            with self._answer_lock:
+                self._answers.append(client)
+        else:
+            answer_click(client)
 
     def load_scene(self, name) -> None:
         """Switch the session to another scene (every tab frames the new world)."""
