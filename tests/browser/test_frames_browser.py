@@ -10,6 +10,7 @@ here by what the page's renderer really draws."""
 
 import time
 
+import numpy as np
 import pytest
 
 from tests.browser.conftest import screen_position, wait_for_node
@@ -92,15 +93,18 @@ def test_every_frame_drawn_while_playing_shows_one_state_whole(browser, wb):
 
 
 def test_a_change_shows_in_one_frame_with_its_heatmap(browser, wb):
-    """Paused, one step of the simulation changes the robot, the plan and the heatmap (an image
-    the page decodes on its own, some tens of milliseconds after its batch). The page shows all
-    of it in one frame, and draws little more: no 250 ms run of frames per request (beyond this,
-    viser's once-a-second frame and React follow-ups). Drawn without waiting for the texture,
-    the heatmap would change in a second frame; applied at the start of a frame, the plan too."""
+    """Paused, one step of the simulation moves the robot and changes the plan and the heatmap
+    (an image centred on the robot, which the page decodes on its own some tens of milliseconds
+    after its batch). The page shows all of it in one frame, and draws little more: no 250 ms
+    run of frames per request (beyond this, viser's once-a-second frame and React follow-ups).
+    Drawn without waiting for the texture, the heatmap would change in a second frame (its old
+    picture at its new place first); applied at the start of a frame, the plan too."""
     from workbench.app.client_js import TEXTURE_WAIT_MS
 
     wb.start()
     page = _open(browser, wb)
+    for _ in range(10):  # under way: every step moves the robot and its heatmap
+        wb.edit(wb.session.step)
     time.sleep(2.0)  # the page's first frames
     robot = square_around(screen_position(page, "/robot"), 400)
     page.evaluate(PROBE_JS, [{"robot": robot}, COLOUR_STEP, CHANGED_PX])
@@ -121,6 +125,19 @@ def test_a_change_shows_in_one_frame_with_its_heatmap(browser, wb):
         # A 250 ms run per request would draw several more (a frame takes 100-300 ms).
         assert drawn <= len(changed) + 3, f"{drawn} frames drawn for {len(changed)} changed"
     assert single >= 1, "the heatmap never came within the wait"
+    # A goal moved: the heatmap stays in place (the robot did not move), so the new plan is
+    # drawn at once and the heatmap's new picture a frame later, without waiting for it. (The
+    # first re-plan moves it: paused after a step, the decision shown is the one made before
+    # the step, a control period behind the robot.)
+    gx, gy = wb.session.sim.goals[wb.session.sim.task_index]
+    wb.edit(wb.session.set_goal, (gx - 0.5, gy))
+    time.sleep(1.5)
+    n_waits = page.evaluate("() => window.__lapTextureWaits.length")
+    before = wb.layers.utility.image.copy()
+    wb.edit(wb.session.set_goal, (gx - 1.0, gy))
+    time.sleep(1.5)
+    assert not np.array_equal(before, wb.layers.utility.image)  # a new heatmap was sent
+    assert page.evaluate("() => window.__lapTextureWaits.length") == n_waits
     page.close()
 
 

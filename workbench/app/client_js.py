@@ -24,7 +24,11 @@ catches anything else) and applies each batch of messages as it arrives, between
 viser itself does for a hidden tab: the next frame then shows all of it. A batch that comes in
 just before a frame starts is taken in by that frame, which then draws nothing (the page keeps
 its last picture); the frame asked for after React's commit draws it whole, some 20 ms later
-rather than a whole frame later.
+rather than a whole frame later. Two waits keep a change in one frame: a new image that moves
+with the batch (the robot-centred heatmap, decoded by the page some tens of milliseconds later)
+holds the frame until its texture is in; and after a click on the panel the page draws nothing
+until the server has answered it (:func:`answer_click`, sent once the click's change is on its
+way), so the states already sent before the click are not drawn first, a frame each.
 """
 
 from __future__ import annotations
@@ -114,8 +118,11 @@ ONE_FRAME_PER_CHANGE_JS = """
   const apply = new MessageChannel();
   const draw = new MessageChannel();
   let applying = false, drawing = false;
-  // A new image (the heatmap) is decoded by the page after its batch is applied: the frame
-  // waits for its texture (WAIT_MS at most), so the image lands in the same frame as the rest.
+  // A new image (the heatmap) is decoded by the page some tens of milliseconds after its batch
+  // is applied. One that moves in the batch (the robot-centred heatmap once the robot moved)
+  // is drawn with its own picture: the frame waits for its texture (WAIT_MS at most), as the
+  // old picture at the new place would show the cost-to-go shifted against the walls. One that
+  // stays in place (after a goal drag) changes a frame later; the rest shows at once.
   let waiting = null;  // {before: [[node name, its texture before]], t0}
   // A click on the panel (Pause, Step, a switch) is answered by the server within a few tens
   // of milliseconds: the frames that would show the states already on their way are not drawn
@@ -144,7 +151,8 @@ ONE_FRAME_PER_CHANGE_JS = """
   };
   const take = () => {
     const batch = held.splice(0);
-    const images = batch.filter((x) => x.type === 'SceneNodeUpdateMessage' && x.updates && '_data' in x.updates && m.nodeRefFromName[x.name]);
+    const moved = new Set(batch.filter((x) => x.type === 'SetPositionMessage').map((x) => x.name));
+    const images = batch.filter((x) => x.type === 'SceneNodeUpdateMessage' && x.updates && '_data' in x.updates && moved.has(x.name) && m.nodeRefFromName[x.name]);
     const before = images.map((x) => [x.name, textureOf(x.name)]);
     push.apply(queue, batch);
     if (before.length && waiting === null) {
