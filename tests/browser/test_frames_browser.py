@@ -175,4 +175,9 @@ def test_a_click_on_pause_draws_where_the_robot_stopped_next(browser, wb):
                 f"{last[1:3]}"
             )
     assert answered >= 1, "the server never answered a click within the page's hold"
+    # A click the server does not answer (a tab) holds nothing.
+    n_holds = page.evaluate("() => window.__lapHolds.length")
+    page.get_by_role("tab", name="Tune").click()
+    page.get_by_role("tab", name="Run").click()
+    assert page.evaluate("() => window.__lapHolds.length") == n_holds
     page.close()

@@ -65,6 +65,11 @@ CLICK_HOLD_MS = 150
 (:func:`answer_click`), for this long at most, milliseconds: the answer (a few tens of
 milliseconds away) is drawn in the next frame, not after one more frame of the states already
 on their way (100-300 ms with software WebGL)."""
+CLICK_CONTROLS = (
+    'button, input, label, [role="button"], [role="checkbox"], [role="switch"], '
+    '[role="radio"], [role="option"], [role="slider"]'
+)
+"""What a click must land in to hold the page's frames (CSS selector): the panel's controls."""
 CLICK_ANSWERED_JS = "window.__lapClickAnswered && window.__lapClickAnswered();"
 """Tells a page that what its click changed has been sent (ends the hold of CLICK_HOLD_MS)."""
 
@@ -180,6 +185,9 @@ ONE_FRAME_PER_CHANGE_JS = """
   document.addEventListener('click', (e) => {
     const canvas = m.canvas;
     if (canvas && canvas.contains && canvas.contains(e.target)) return;  // the 3-D view's own
+    // Only a control the server answers: not a tab, a folder or the page's background.
+    const target = e.target && e.target.closest ? e.target : null;
+    if (!target || !target.closest(CONTROLS) || target.closest('[role="tab"]')) return;
     const hold = [Math.round(now()), null, null];
     keep(holds, hold);
     holdUntil = now() + HOLD_MS;
@@ -223,6 +231,7 @@ for _name, _value in (
     ("WAIT_MS", TEXTURE_WAIT_MS),
     ("POLL_MS", TEXTURE_POLL_MS),
     ("HOLD_MS", CLICK_HOLD_MS),
+    ("CONTROLS", json.dumps(CLICK_CONTROLS)),
 ):
     ONE_FRAME_PER_CHANGE_JS = ONE_FRAME_PER_CHANGE_JS.replace(_name, str(_value))
 """One frame per change, with all of the change in it (module docstring)."""
