@@ -70,6 +70,12 @@ CLICK_CONTROLS = (
     '[role="radio"], [role="option"], [role="slider"]'
 )
 """What a click must land in to hold the page's frames (CSS selector): the panel's controls."""
+CLICK_NOT_CONTROLS = (
+    '[role="tab"], textarea, input:not([type]), input[type="text"], input[type="number"], '
+    'input[type="search"]'
+)
+"""Where a click holds nothing although it is in a control: the server answers no tab switch,
+and a click into a text field (or a dropdown's field, which opens its list) only focuses it."""
 CLICK_ANSWERED_JS = "window.__lapClickAnswered && window.__lapClickAnswered();"
 """Tells a page that what its click changed has been sent (ends the hold of CLICK_HOLD_MS)."""
 
@@ -185,9 +191,10 @@ ONE_FRAME_PER_CHANGE_JS = """
   document.addEventListener('click', (e) => {
     const canvas = m.canvas;
     if (canvas && canvas.contains && canvas.contains(e.target)) return;  // the 3-D view's own
-    // Only a control the server answers: not a tab, a folder or the page's background.
+    // Only a control the server answers: not a tab, a folder, a text field being focused (a
+    // dropdown opening) or the page's background.
     const target = e.target && e.target.closest ? e.target : null;
-    if (!target || !target.closest(CONTROLS) || target.closest('[role="tab"]')) return;
+    if (!target || !target.closest(CONTROLS) || target.closest(NOT_CONTROLS)) return;
     const hold = [Math.round(now()), null, null];
     keep(holds, hold);
     holdUntil = now() + HOLD_MS;
@@ -231,6 +238,7 @@ for _name, _value in (
     ("WAIT_MS", TEXTURE_WAIT_MS),
     ("POLL_MS", TEXTURE_POLL_MS),
     ("HOLD_MS", CLICK_HOLD_MS),
+    ("NOT_CONTROLS", json.dumps(CLICK_NOT_CONTROLS)),
     ("CONTROLS", json.dumps(CLICK_CONTROLS)),
 ):
     ONE_FRAME_PER_CHANGE_JS = ONE_FRAME_PER_CHANGE_JS.replace(_name, str(_value))
