@@ -201,13 +201,17 @@ ONE_FRAME_PER_CHANGE_JS = """
     setTimeout(() => {
       if (hold[2] !== null) return;
       hold[1] = Math.round(now() - hold[0]); hold[2] = 'timeout';
+      if (holds[holds.length - 1] !== hold) return;  // a later click holds on
       holdUntil = 0;
       if (mayDraw()) invalidate();
     }, HOLD_MS);
   }, true);
-  window.__lapClickAnswered = () => {  // the click's answer came in before this script
-    const hold = holds[holds.length - 1];
-    if (hold && hold[2] === null) { hold[1] = Math.round(now() - hold[0]); hold[2] = 'answer'; }
+  // The server's answer to the clicks so far (one click may be two events, a label's and its
+  // box's, answered once): it ends the hold.
+  window.__lapClickAnswered = () => {
+    for (const hold of holds) {
+      if (hold[2] === null) { hold[1] = Math.round(now() - hold[0]); hold[2] = 'answer'; }
+    }
     holdUntil = 0;
     drawing = true;
     draw.port2.postMessage(0);  // a task behind React's commit of the answer

@@ -157,11 +157,14 @@ class Workbench:
             self.draw_ms.append(ms)
             if self.recording is not None:
                 self.recording.record(frame, self.layers.legend)
+        self._send_answers()
+        return ms
+
+    def _send_answers(self) -> None:
         with self._answer_lock:
             answers, self._answers = self._answers, []
         for client in answers:
             answer_click(client)
-        return ms
 
     def answer(self, client) -> None:
         """Tell ``client``'s page that its click has been answered, so it may draw (its page
@@ -222,6 +225,7 @@ class Workbench:
             else:
                 if s.revision != self._drawn_revision:
                     self.redraw()
+                self._send_answers()  # clicks answered while it was still playing
                 self._changed.wait(PAUSED_POLL_S)
                 self._changed.clear()
                 next_t = time.perf_counter()
