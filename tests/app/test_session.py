@@ -143,9 +143,15 @@ def test_no_step_follows_a_pause_however_the_threads_interleave(session):
         stop.set()
         worker.join()
         assert session.sim.t_s == t_paused
+    calls = []
+    session.on_change(lambda: calls.append(session.revision))
+    revision = session.revision
     assert session.play_step() is False
+    assert session.revision == revision and calls == []  # not a change: nothing redraws
     session.reset()  # the loop may have driven the episode to its end
     session.set_playing(True)
     t0 = session.sim.t_s
+    n = len(calls)
     assert session.play_step() is True
+    assert len(calls) == n + 1  # a step is one change
     assert session.sim.t_s == pytest.approx(t0 + session.model.control_period_s)

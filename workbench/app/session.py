@@ -162,27 +162,38 @@ class Frame:
     """How many goals of the course were reached (they are the first ``visited`` ones)."""
 
 
-def _change(method):
+def _change(method, *, false_means_unchanged: bool = False):
     """A method that changes the session: runs under the lock, bumps :attr:`Session.revision`,
     and then, for the outermost such call only and with the lock released, tells the listeners
-    (so one edit redraws once, and a slow redraw never holds up another tab's change)."""
+    (so one edit redraws once, and a slow redraw never holds up another tab's change).
+
+    ``false_means_unchanged``: the method returns False when it changed nothing (then neither
+    the revision nor the listeners hear of it; :func:`_maybe_change`)."""
 
     @functools.wraps(method)
     def wrapper(self, *args, **kwargs):
+        changed = True
         with self.lock:
             self._depth += 1
             try:
                 result = method(self, *args, **kwargs)
+                changed = not (false_means_unchanged and result is False)
             finally:
                 self._depth -= 1
-                self.revision += 1
+                if changed:
+                    self.revision += 1
                 outermost = self._depth == 0
-        if outermost:
+        if outermost and changed:
             for listener in tuple(self._listeners):
                 listener()
         return result
 
     return wrapper
+
+
+def _maybe_change(method):
+    """:func:`_change` for a method that returns False when it changed nothing."""
+    return _change(method, false_means_unchanged=True)
 
 
 class Session:
@@ -282,11 +293,11 @@ class Session:
     # ------------------------------------------------------------------------------------
     # Running
     # ------------------------------------------------------------------------------------
-    @_change
+    @_maybe_change
     def play_step(self) -> bool:
         """One control period if playing, decided under the lock (the live loop's step): a Pause
         that lands while the loop is about to step wins, and no step follows it. Returns whether
-        it stepped."""
+        it stepped (when not, nothing changed: no redraw)."""
         if not self.playing:
             return False
         self.step()
