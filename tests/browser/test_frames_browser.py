@@ -181,3 +181,33 @@ def test_a_click_on_pause_draws_where_the_robot_stopped_next(browser, wb):
     page.get_by_role("tab", name="Run").click()
     assert page.evaluate("() => window.__lapHolds.length") == n_holds
     page.close()
+
+
+def test_a_slider_released_holds_no_frames(browser, wb):
+    """A slider sends its value as the pointer drags it; the click its release makes is answered
+    by nothing, so it must hold no frames (it would freeze the view for the whole hold after
+    every drag, the last re-plan's frame with it)."""
+    wb.start()
+    page = _open(browser, wb)
+    page.get_by_role("tab", name="Tune").click()
+    slider = page.get_by_role("slider").first
+    before = {name: h.value for name, h in wb.panels.sliders.items()}
+    n_holds = page.evaluate("() => window.__lapHolds.length")
+    box = slider.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(1, 7):
+        page.mouse.move(x + 12 * k, y)
+        time.sleep(0.05)
+    page.mouse.up()
+    changed = lambda: any(h.value != before[n] for n, h in wb.panels.sliders.items())  # noqa: E731
+    assert _wait(changed, 20.0), "the drag moved no slider"
+    time.sleep(0.5)
+    holds = page.evaluate("(n) => window.__lapHolds.slice(n)", n_holds)
+    assert holds == [], f"a slider's release held the page's frames: {holds}"
+    # A click on a button still holds (the check above is not vacuous).
+    page.get_by_role("tab", name="Run").click()
+    page.get_by_role("button", name="Step", exact=True).click()
+    assert _wait(lambda: page.evaluate("(n) => window.__lapHolds.length > n", n_holds), 20.0)
+    page.close()

@@ -67,15 +67,17 @@ milliseconds away) is drawn in the next frame, not after one more frame of the s
 on their way (100-300 ms with software WebGL)."""
 CLICK_CONTROLS = (
     'button, input, label, [role="button"], [role="checkbox"], [role="switch"], '
-    '[role="radio"], [role="option"], [role="slider"]'
+    '[role="radio"], [role="option"]'
 )
 """What a click must land in to hold the page's frames (CSS selector): the panel's controls."""
 CLICK_NOT_CONTROLS = (
-    '[role="tab"], textarea, input:not([type]), input[type="text"], input[type="number"], '
-    'input[type="search"]'
+    '[role="tab"], [role="slider"], textarea, input:not([type]), input[type="text"], '
+    'input[type="number"], input[type="search"]'
 )
-"""Where a click holds nothing although it is in a control: the server answers no tab switch,
-and a click into a text field (or a dropdown's field, which opens its list) only focuses it."""
+"""Where a click holds nothing although it is in a control: the server answers no tab switch;
+a slider sends its value while the pointer drags it, so the click of its release is answered by
+nothing (it would hold every drag's last frame for the whole CLICK_HOLD_MS); and a click into a
+text field (or a dropdown's field, which opens its list) only focuses it."""
 CLICK_ANSWERED_JS = "window.__lapClickAnswered && window.__lapClickAnswered();"
 """Tells a page that what its click changed has been sent (ends the hold of CLICK_HOLD_MS)."""
 
