@@ -211,3 +211,26 @@ def test_a_slider_released_holds_no_frames(browser, wb):
     page.get_by_role("button", name="Step", exact=True).click()
     assert _wait(lambda: page.evaluate("(n) => window.__lapHolds.length > n", n_holds), 20.0)
     page.close()
+
+
+def test_a_click_on_a_label_holds_as_its_control_does(browser, wb):
+    """A click on a checkbox's label clicks the checkbox: one hold, not two (the label's own
+    would wait for an answer that is the checkbox's). A click on a text field's or a slider's
+    label only focuses it: nothing answers it, so it holds nothing."""
+    wb.start()
+    page = _open(browser, wb)
+    page.get_by_role("tab", name="Edit").click()
+    holds = lambda: page.evaluate("() => window.__lapHolds.length")  # noqa: E731
+    for label in ("Scene file", "best k highlighted"):
+        n = holds()
+        page.locator("label", has_text=label).first.click()
+        time.sleep(0.5)
+        assert holds() == n, f"a click on the label {label!r} held the page's frames"
+    shown = lambda: dict(wb.session.view.layers)["trail"]  # noqa: E731
+    was = shown()
+    n = holds()
+    page.locator("label", has_text="trail").first.click()
+    assert _wait(lambda: shown() != was, 20.0), "the label's click did not switch the layer"
+    time.sleep(0.5)
+    assert holds() == n + 1, f"one click on a checkbox's label held {holds() - n} times"
+    page.close()

@@ -66,10 +66,12 @@ CLICK_HOLD_MS = 150
 milliseconds away) is drawn in the next frame, not after one more frame of the states already
 on their way (100-300 ms with software WebGL)."""
 CLICK_CONTROLS = (
-    'button, input, label, [role="button"], [role="checkbox"], [role="switch"], '
-    '[role="radio"], [role="option"]'
+    'button, input, [role="button"], [role="checkbox"], [role="switch"], [role="radio"], '
+    '[role="option"]'
 )
-"""What a click must land in to hold the page's frames (CSS selector): the panel's controls."""
+"""What a click must land in to hold the page's frames (CSS selector): the panel's controls.
+Not a label: a click on a checkbox's label clicks the checkbox too (which holds), and one on a
+text field's or a slider's label only focuses it (nothing would answer it)."""
 CLICK_NOT_CONTROLS = (
     '[role="tab"], [role="slider"], textarea, input:not([type]), input[type="text"], '
     'input[type="number"], input[type="search"]'
