@@ -94,6 +94,13 @@ def test_the_heatmap_is_current_when_paused_and_at_most_a_period_old_while_playi
             assert len(sent) == 2  # within the period again
             s.set_playing(False)  # paused: the state shown gets its heatmap at once
             assert len(sent) == 3 and np.array_equal(lay.utility.image, current())
+            # Paused without a heatmap shown, Play has none to count from: the layer switched
+            # on while playing shows the heatmap at once (as a view drawn live from its start).
+            s.set_layer("utility", False)
+            time.sleep(HEATMAP_PERIOD_S)
+            s.set_playing(True)
+            s.set_layer("utility", True)
+            assert len(sent) == 4 and np.array_equal(lay.utility.image, current())
         finally:
             handle_cls.image = image_prop
     finally:

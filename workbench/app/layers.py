@@ -424,6 +424,8 @@ class Layers:
         self.radius_m = 0.25
         self._heatmap_sent = -1e9
         self._live = False
+        self._paused_heatmap = False
+        """Whether the last draw not live sent the heatmap (so it is current until playing)."""
         self.legend = (0.0, 0.0)
         self._camera_epoch = -1
         self._camera_mode = "free"
@@ -637,7 +639,7 @@ class Layers:
         """
         vis = self.visible
         now = time.perf_counter()
-        if live and not self._live:
+        if live and not self._live and self._paused_heatmap:
             # Playing starts: the heatmap shown (a paused state's, never throttled) is current
             # until now, so the first steps need none and the page draws them without waiting
             # for a texture to decode; the throttle runs from here.
@@ -663,6 +665,8 @@ class Layers:
         else:
             self.utility.visible = False
             self.legend = (np.nan, np.nan)
+        if not live:
+            self._paused_heatmap = layer is not None
         if vis["map"]:
             pts, colours = map_cells(decision)
             if len(pts) == 0:
