@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import json
 import logging
+import re
 import threading
 
 from viser._messages import RunJavascriptMessage
@@ -53,6 +54,17 @@ __all__ = [
 ]
 
 LOG = logging.getLogger(__name__)
+
+
+def _filled(template: str, **values) -> str:
+    """``template`` with each placeholder ``$NAME`` replaced by ``values[NAME]`` (as str)."""
+    for name, value in values.items():
+        template = template.replace(f"${name}", str(value))
+    left = re.findall(r"\$[A-Z_]+\b", template)
+    if left:  # a placeholder left over would be a syntax error in the page
+        raise ValueError(f"script placeholders not filled: {sorted(set(left))}")
+    return template
+
 
 TEXTURE_WAIT_MS = 250
 """Longest a frame waits for a new image's texture, milliseconds (the page decodes a 200 x 200
@@ -99,18 +111,19 @@ TOAST_ONCE_JS = """
   const t0 = Date.now();
   const hide = () => {
     for (const el of document.querySelectorAll('[class*="Notification-root"]')) {
-      if (el.textContent.includes(TITLE)) {
+      if (el.textContent.includes($TITLE)) {
         const close = el.querySelector('button');
         if (close) close.click(); else el.remove();
         window.__lapNoticeHidden = true;
         return;
       }
     }
-    if (Date.now() - t0 < WAIT_MS) setTimeout(hide, 100);
+    if (Date.now() - t0 < $WAIT_MS) setTimeout(hide, 100);
   };
   hide();
 })();
-""".replace("TITLE", repr(NOTICE_TITLE)).replace("WAIT_MS", str(NOTICE_WAIT_MS))
+"""
+TOAST_ONCE_JS = _filled(TOAST_ONCE_JS, TITLE=repr(NOTICE_TITLE), WAIT_MS=NOTICE_WAIT_MS)
 """Shows the software-WebGL notice on a browser's first load only (closes it on later loads)."""
 
 
@@ -159,7 +172,7 @@ ONE_FRAME_PER_CHANGE_JS = """
     if (waiting === null) return;
     const ms = now() - waiting.t0;
     const landed = waiting.before.every(([name, old]) => textureOf(name) !== old);
-    if (!landed && ms < WAIT_MS) { setTimeout(poll, POLL_MS); return; }
+    if (!landed && ms < $WAIT_MS) { setTimeout(poll, $POLL_MS); return; }
     keep(textures, Math.round(ms));
     waiting = null;
     if (mayDraw()) invalidate();
@@ -172,15 +185,16 @@ ONE_FRAME_PER_CHANGE_JS = """
     push.apply(queue, batch);
     if (before.length && waiting === null) {
       waiting = {before, t0: now()};
-      setTimeout(poll, POLL_MS);
+      setTimeout(poll, $POLL_MS);
     }
   };
+  // Ask for the frame in a task of its own, behind React's commit of what was just applied.
+  const drawSoon = () => { drawing = true; draw.port2.postMessage(0); };
   apply.port1.onmessage = () => {
     applying = false;
     take();
     if (m.getRenderRequestState === 'ready' && m.drainMessageQueue) m.drainMessageQueue();
-    drawing = true;
-    draw.port2.postMessage(0);
+    drawSoon();
   };
   draw.port1.onmessage = () => { drawing = false; if (mayDraw()) invalidate(); };
   queue.push = function (...items) {
@@ -198,17 +212,17 @@ ONE_FRAME_PER_CHANGE_JS = """
     // Only a control the server answers: not a tab, a folder, a text field being focused (a
     // dropdown opening) or the page's background.
     const target = e.target && e.target.closest ? e.target : null;
-    if (!target || !target.closest(CONTROLS) || target.closest(NOT_CONTROLS)) return;
+    if (!target || !target.closest($HELD_CONTROLS) || target.closest($FREE_CONTROLS)) return;
     const hold = [Math.round(now()), null, null];
     keep(holds, hold);
-    holdUntil = now() + HOLD_MS;
+    holdUntil = now() + $HOLD_MS;
     setTimeout(() => {
       if (hold[2] !== null) return;
       hold[1] = Math.round(now() - hold[0]); hold[2] = 'timeout';
       if (holds[holds.length - 1] !== hold) return;  // a later click holds on
       holdUntil = 0;
       if (mayDraw()) invalidate();
-    }, HOLD_MS);
+    }, $HOLD_MS);
   }, true);
   // The server's answer to the clicks so far (one click may be two events, a label's and its
   // box's, answered once): it ends the hold.
@@ -217,8 +231,7 @@ ONE_FRAME_PER_CHANGE_JS = """
       if (hold[2] === null) { hold[1] = Math.round(now() - hold[0]); hold[2] = 'answer'; }
     }
     holdUntil = 0;
-    drawing = true;
-    draw.port2.postMessage(0);  // a task behind React's commit of the answer
+    drawSoon();
   };
 
   // A frame that starts while a batch is held (it came in just before the frame, its task
@@ -242,24 +255,24 @@ ONE_FRAME_PER_CHANGE_JS = """
   window.__lapOneFramePerChange = true;  // what a test can see
 })();
 """
-for _name, _value in (
-    ("WAIT_MS", TEXTURE_WAIT_MS),
-    ("POLL_MS", TEXTURE_POLL_MS),
-    ("HOLD_MS", CLICK_HOLD_MS),
-    ("NOT_CONTROLS", json.dumps(CLICK_NOT_CONTROLS)),
-    ("CONTROLS", json.dumps(CLICK_CONTROLS)),
-):
-    ONE_FRAME_PER_CHANGE_JS = ONE_FRAME_PER_CHANGE_JS.replace(_name, str(_value))
+ONE_FRAME_PER_CHANGE_JS = _filled(
+    ONE_FRAME_PER_CHANGE_JS,
+    WAIT_MS=TEXTURE_WAIT_MS,
+    POLL_MS=TEXTURE_POLL_MS,
+    HOLD_MS=CLICK_HOLD_MS,
+    HELD_CONTROLS=json.dumps(CLICK_CONTROLS),
+    FREE_CONTROLS=json.dumps(CLICK_NOT_CONTROLS),
+)
 """One frame per change, with all of the change in it (module docstring)."""
 
 
 DRAG_PREVIEW_JS = """
 (() => {
   const m = window.__viserMutable;
-  const obj = m && m.nodeRefFromName[NAME];
+  const obj = m && m.nodeRefFromName[$NAME];
   if (!obj || !obj.parent) return;
-  window.__lapDragPreview = {node: NAME, moves: 0};  // what a test can see
-  const grab = GRAB;
+  window.__lapDragPreview = {node: $NAME, moves: 0};  // what a test can see
+  const grab = $GRAB;
   const canvas = () => (m.canvas && m.canvas.current) || m.canvas;
   const camera = () => (m.camera && m.camera.current) || m.camera;
   const V = obj.position.constructor;
@@ -290,7 +303,7 @@ DRAG_PREVIEW_JS = """
   window.addEventListener('pointerup', stop, true);
 })();
 """
-"""Makes node NAME follow the pointer over the ground (keeping the grab offset GRAB, metres)."""
+"""Makes node $NAME follow the pointer over the ground (keeping the grab offset $GRAB, metres)."""
 
 
 def run_js(client, source: str) -> bool:
@@ -333,7 +346,5 @@ def answer_click(client) -> bool:
 def start_drag_preview(client, node_name: str, grab_xy) -> bool:
     """Let ``client``'s page move ``node_name`` with the pointer until the button is released."""
     grab = [float(grab_xy[0]), float(grab_xy[1])]
-    source = DRAG_PREVIEW_JS.replace("NAME", json.dumps(node_name)).replace(
-        "GRAB", json.dumps(grab)
-    )
+    source = _filled(DRAG_PREVIEW_JS, NAME=json.dumps(node_name), GRAB=json.dumps(grab))
     return run_js(client, source)
